@@ -3,52 +3,125 @@
 A checkpoint is a plain nested dict of tensors, numbers, strings, lists and dicts, so it loads
 with ``torch.load(weights_only=True)``: unpickling cannot run code. It holds everything a resume
 needs: format version, resolved config, agent networks and optimizers, the replay buffer (with
-``checkpoint.buffer``), loop counters and RNG states.
+``checkpoint.buffer``), loop counters and metric sums, and every RNG state (python, numpy,
+torch, the agent's and the sampler's generators, the environments').
+
+``torch.save`` writes a zip archive whose entries carry CRC-32 checksums, but ``torch.load``
+does not check them: a flipped bit in a tensor loads silently. ``load_checkpoint`` verifies
+every entry's checksum first, so corruption is reported instead of resumed from.
 """
 
 from __future__ import annotations
 
+import logging
+import math
 import os
 import pickle
+import zipfile
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import torch
 
-from drlzoo.errors import DrlzooError
+from drlzoo.errors import CheckpointWriteError, DrlzooError
 
-FORMAT_VERSION = 1
+log = logging.getLogger("drlzoo")
+
+# 2: adds loop metric sums, python/numpy RNG and environment RNG states (needed to resume).
+FORMAT_VERSION = 2
 
 
 def checkpoint_path(run_dir: Path) -> Path:
     return run_dir / "checkpoints" / "last.pt"
 
 
+def _tmp_path(path: Path) -> Path:
+    return path.with_name(path.name + ".tmp")
+
+
+class _RecordingWriter:
+    """File wrapper that remembers the OSError of a failed write: torch.save reports a failed
+    write as an opaque ``RuntimeError: ... unexpected pos``, which would hide "No space left
+    on device" from the user."""
+
+    def __init__(self, f: BinaryIO) -> None:
+        self.f = f
+        self.error: OSError | None = None
+
+    def write(self, data: bytes) -> int:
+        try:
+            return self.f.write(data)
+        except OSError as e:
+            self.error = e
+            raise
+
+    def flush(self) -> None:
+        self.f.flush()
+
+
 def save_checkpoint(path: Path, payload: dict[str, Any]) -> None:
     """Temp file + flush + fsync + rename: the previous checkpoint survives until the new one
-    is complete, so a kill mid-write never leaves a half-written ``last.pt``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
+    is complete, so a kill or a full disk mid-write never leaves a half-written ``last.pt``."""
+    tmp = _tmp_path(path)
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
         with open(tmp, "wb") as f:
-            torch.save({"format_version": FORMAT_VERSION, **payload}, f)
+            writer = _RecordingWriter(f)
+            try:
+                torch.save({"format_version": FORMAT_VERSION, **payload}, writer)  # type: ignore[arg-type]
+            except RuntimeError:
+                if writer.error is None:
+                    raise
+                raise writer.error from None
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
+        dir_fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(dir_fd)  # make the rename itself durable
+        finally:
+            os.close(dir_fd)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        previous = f"the previous checkpoint {path} is intact" if path.exists() else (
+            "no earlier checkpoint exists"
+        )
+        raise CheckpointWriteError(f"could not write checkpoint {tmp}: {e}; {previous}") from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    dir_fd = os.open(path.parent, os.O_RDONLY)
+
+
+def remove_stale_tmp(path: Path) -> None:
+    """A process killed during a checkpoint write leaves ``last.pt.tmp`` behind; it is
+    incomplete by construction (the rename never happened), so it is discarded."""
+    tmp = _tmp_path(path)
+    if tmp.exists():
+        log.warning("removing %s, left by a process killed while writing a checkpoint", tmp)
+        tmp.unlink()
+
+
+def _verify_archive(path: Path) -> None:
+    if not zipfile.is_zipfile(path):
+        raise DrlzooError(
+            f"checkpoint {path} is truncated or not a checkpoint (no complete zip archive)"
+        )
     try:
-        os.fsync(dir_fd)  # make the rename itself durable
-    finally:
-        os.close(dir_fd)
+        with zipfile.ZipFile(path) as z:
+            bad = z.testzip()
+    except (zipfile.BadZipFile, OSError, EOFError, ValueError) as e:
+        raise DrlzooError(f"checkpoint {path} is corrupted: {e}") from None
+    if bad is not None:
+        raise DrlzooError(f"checkpoint {path} is corrupted: checksum mismatch in entry {bad}")
 
 
 def load_checkpoint(path: Path, map_location: str | torch.device = "cpu") -> dict[str, Any]:
-    """Load with ``weights_only=True``; any problem becomes one clear DrlzooError."""
+    """Load with ``weights_only=True`` after verifying checksums; any problem becomes one
+    clear DrlzooError, and nothing in the file is executed."""
     if not path.is_file():
         raise DrlzooError(f"no checkpoint at {path}")
+    _verify_archive(path)
     try:
         state = torch.load(path, map_location=map_location, weights_only=True)
     except pickle.UnpicklingError as e:
@@ -56,8 +129,9 @@ def load_checkpoint(path: Path, map_location: str | torch.device = "cpu") -> dic
             f"refusing to load {path}: it holds objects other than tensors and plain "
             f"containers, which could run code when unpickled ({str(e).splitlines()[0]})"
         ) from None
-    except (RuntimeError, EOFError, OSError) as e:
-        raise DrlzooError(f"checkpoint {path} is truncated or corrupted: {e}") from None
+    except (RuntimeError, EOFError, OSError, ValueError) as e:
+        first = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise DrlzooError(f"checkpoint {path} is truncated or corrupted: {first}") from None
     if not isinstance(state, dict) or "format_version" not in state:
         raise DrlzooError(f"{path} is not a drlzoo checkpoint")
     if state["format_version"] != FORMAT_VERSION:
@@ -66,3 +140,24 @@ def load_checkpoint(path: Path, map_location: str | torch.device = "cpu") -> dic
             f"format {FORMAT_VERSION}"
         )
     return state
+
+
+def _tensors(obj: Any, prefix: str) -> Iterator[tuple[str, torch.Tensor]]:
+    if isinstance(obj, torch.Tensor):
+        yield prefix, obj
+    elif isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _tensors(v, f"{prefix}.{k}" if prefix else str(k))
+    elif isinstance(obj, list | tuple):
+        for i, v in enumerate(obj):
+            yield from _tensors(v, f"{prefix}.{i}")
+    elif isinstance(obj, float) and not math.isfinite(obj):
+        yield prefix, torch.tensor(obj)
+
+
+def first_nonfinite(state: dict[str, Any], prefix: str = "") -> str | None:
+    """Name of the first floating-point tensor (or float) in ``state`` holding NaN or inf."""
+    for name, t in _tensors(state, prefix):
+        if t.is_floating_point() and not bool(torch.isfinite(t).all()):
+            return name
+    return None

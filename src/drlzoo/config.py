@@ -70,7 +70,7 @@ class TrainConfig:
     eval: EvalConfig = field(default_factory=EvalConfig)
     checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
     log: LogConfig = field(default_factory=LogConfig)
-    resume: str | None = None
+    resume: str | None = None  # a run dir to continue (also: re-run the same command into it)
 
 
 def env_short_name(env_id: str) -> str:
@@ -103,8 +103,6 @@ def validate(cfg: TrainConfig) -> None:
         raise ConfigError(f"checkpoint.every must be >= 0, got {cfg.checkpoint.every}")
     if cfg.log.every <= 0:
         raise ConfigError(f"log.every must be a positive integer, got {cfg.log.every}")
-    if cfg.resume is not None:
-        raise ConfigError("resume is not supported yet: this version starts every run afresh")
     threads = cfg.threads
     if threads != "auto" and not (isinstance(threads, int) and threads > 0):
         raise ConfigError(f"threads must be 'auto' or a positive integer, got {threads!r}")

@@ -22,10 +22,18 @@ class RunLogger:
     """Writes the TensorBoard tags of DESIGN.md section 5 and drives the progress bar."""
 
     def __init__(
-        self, run_dir: Path, total_steps: int, initial_step: int = 0, progress: bool = True
+        self,
+        run_dir: Path,
+        total_steps: int,
+        initial_step: int = 0,
+        progress: bool = True,
+        purge_step: int | None = None,
     ) -> None:
+        """``purge_step``: on resume, TensorBoard discards points logged at steps >= it by
+        the earlier process after its last checkpoint, so a curve continues instead of
+        doubling back."""
         self.run_dir = run_dir
-        self.writer = SummaryWriter(log_dir=str(run_dir), purge_step=initial_step or None)
+        self.writer = SummaryWriter(log_dir=str(run_dir), purge_step=purge_step)
         self.bar = tqdm(
             total=total_steps, initial=initial_step, unit="step", dynamic_ncols=True,
             disable=not progress, file=sys.stderr, smoothing=0.05,

@@ -7,33 +7,42 @@ The task function returns the final evaluation return, so an Optuna sweep can ma
 
 from __future__ import annotations
 
+import json
 import logging
 import math
-import random
 import shutil
+import signal
 import sys
-import time
-from dataclasses import asdict
+import tempfile
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import hydra
-import numpy as np
 import torch
 from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 from tqdm.contrib.logging import logging_redirect_tqdm
 
 from drlzoo.agents import Agent, build_agent
 from drlzoo.buffers import ReplayBuffer
-from drlzoo.checkpoint import checkpoint_path, save_checkpoint
-from drlzoo.config import TrainConfig, register_configs, validate
-from drlzoo.envs import make_env
-from drlzoo.errors import ConfigError, DrlzooError
+from drlzoo.checkpoint import (
+    checkpoint_path,
+    first_nonfinite,
+    load_checkpoint,
+    remove_stale_tmp,
+    save_checkpoint,
+)
+from drlzoo.config import TrainConfig, load_train_config, register_configs, validate
+from drlzoo.control import RunControl
+from drlzoo.envs import env_state, load_env_state, make_env
+from drlzoo.errors import ConfigError, DrlzooError, NonFiniteError, RunFailedError
 from drlzoo.logger import RunLogger, write_json_atomic
-from drlzoo.loops.off_policy import OffPolicyLoop
+from drlzoo.loops.off_policy import LoopState, OffPolicyLoop
+from drlzoo.resume import override_keys, resumed_config
+from drlzoo.rng import global_rng_state, seed_everything, set_global_rng_state
 
 log = logging.getLogger("drlzoo")
 
@@ -47,12 +56,6 @@ def resolve_device(name: str) -> torch.device:
     if device.type == "cuda" and not torch.cuda.is_available():
         raise ConfigError(f"device={name} requested but CUDA is not available; use device=cpu")
     return device
-
-
-def seed_everything(seed: int) -> None:
-    random.seed(seed)
-    np.random.seed(seed)
-    torch.manual_seed(seed)
 
 
 def to_train_config(cfg: DictConfig) -> TrainConfig:
@@ -87,77 +90,207 @@ def _finite(x: float) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
-    """Train one run into ``run_dir``; returns the summary (also written to summary.json)."""
-    tc = to_train_config(cfg)
+def check_writable(run_dir: Path) -> None:
+    """Fail before training, not at the first checkpoint, if the run dir cannot be written."""
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=run_dir, prefix=".drlzoo-write-test-"):
+            pass
+    except OSError as e:
+        raise DrlzooError(f"run dir {run_dir} is not writable: {e}") from None
+
+
+def _has_events(run_dir: Path) -> bool:
+    return any(run_dir.glob("events.out.tfevents.*"))
+
+
+def _load_for_resume(
+    cfg: DictConfig, run_dir: Path, explicit: set[str] | None
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The checkpoint of ``run_dir`` and the config to continue it with (see drlzoo.resume)."""
     ckpt_path = checkpoint_path(run_dir)
-    if ckpt_path.exists():
-        raise DrlzooError(
-            f"{run_dir} already holds a run ({ckpt_path}); refusing to overwrite it. "
-            "Pick another hydra.run.dir."
-        )
+    if not run_dir.is_dir():
+        raise ConfigError(f"resume={run_dir}: no such run dir")
+    if not ckpt_path.is_file():
+        raise DrlzooError(f"resume={run_dir}: no checkpoint at {ckpt_path}")
+    state = load_checkpoint(ckpt_path)
+    command = OmegaConf.to_container(cfg, resolve=True)
+    assert isinstance(command, dict)
+    container = resumed_config(state["config"], command, run_dir, explicit)  # type: ignore[arg-type]
+    return state, container
+
+
+def train(cfg: DictConfig, run_dir: Path, explicit: set[str] | None = None) -> dict[str, Any]:
+    """Train one run into ``run_dir``, or resume the run it holds; returns the summary (also
+    written to summary.json). ``explicit``: the keys set on the command line with
+    ``resume=<run dir>`` (only those are compared with the checkpoint's config)."""
+    tc = to_train_config(cfg)  # the command itself must be valid, resume or not
+    ckpt_path = checkpoint_path(run_dir)
+    state: dict[str, Any] | None = None
+    if tc.resume is not None or ckpt_path.exists():
+        state, container = _load_for_resume(cfg, run_dir, explicit)
+        tc = load_train_config(container)
+        validate(tc)
+        done = int(state["loop"]["counters"]["step"])
+        if tc.total_steps < done:
+            raise ConfigError(
+                f"total_steps={tc.total_steps} is below the {done} steps the run in {run_dir} "
+                "has done; on resume total_steps may only grow"
+            )
+        if tc.total_steps == done:
+            log.info("%s already holds %d of %d steps: nothing to do (raise total_steps to "
+                     "extend it)", run_dir, done, tc.total_steps)
+            return _read_summary(run_dir, state)
+    else:
+        container = OmegaConf.to_container(cfg, resolve=True)  # type: ignore[assignment]
+    check_writable(run_dir)
     if tc.threads != "auto":
         torch.set_num_threads(int(tc.threads))
     device = resolve_device(tc.device)
 
     env, eval_env, agent, buffer = build(tc, device)
-    save_hydra_files(cfg, run_dir)  # only now: every check above has passed
-    logger = RunLogger(run_dir, tc.total_steps, progress=tc.log.progress)
+    start_step = 0
+    if state is None:
+        save_hydra_files(cfg, run_dir)  # only now: every check above has passed
+        # A run killed before its first checkpoint restarts from scratch; hide its points.
+        purge_step = 0 if _has_events(run_dir) else None
+    else:
+        start_step = int(state["loop"]["counters"]["step"])
+        purge_step = start_step + 1  # points up to the checkpoint's step are kept
+    logger = RunLogger(run_dir, tc.total_steps, initial_step=start_step,
+                       progress=tc.log.progress, purge_step=purge_step)
+    control = RunControl()
 
     def checkpoint() -> None:
-        save_checkpoint(ckpt_path, {
+        payload = {
             "algo": tc.algo.name,
             "env_id": tc.env.id,
-            "config": OmegaConf.to_container(cfg, resolve=True),
+            "config": container,
             "agent": agent.state_dict(),
             "buffer": buffer.state_dict() if tc.checkpoint.buffer else None,
-            "loop": asdict(loop.state),
-            "rng": {"torch": torch.get_rng_state()},
-        })
+            "loop": loop.state_dict(),
+            "rng": global_rng_state(),
+            "env": {"train": env_state(env), "eval": env_state(eval_env)},
+        }
+        bad = first_nonfinite(payload["agent"], "agent")
+        if bad is not None:
+            raise NonFiniteError(f"non-finite parameter {bad} at step {loop.state.step}")
+        save_checkpoint(ckpt_path, payload)
 
-    if tc.total_steps <= tc.algo.learning_starts:
-        log.warning("total_steps=%d <= algo.learning_starts=%d: the whole run is random warm-up "
-                    "and no gradient step will be taken", tc.total_steps, tc.algo.learning_starts)
-    loop = OffPolicyLoop(tc, agent, env, eval_env, buffer, logger, device, checkpoint)
-    log.info("training %s on %s for %d steps -> %s", tc.algo.name, tc.env.id, tc.total_steps,
-             run_dir)
-    start = time.perf_counter()
-    status = "failed"
+    loop = OffPolicyLoop(tc, agent, env, eval_env, buffer, logger, device, checkpoint, control)
+    if state is not None:
+        remove_stale_tmp(ckpt_path)
+        _restore(state, agent, buffer, loop, env, eval_env, device)
+        log.info("resuming %s on %s from step %d (%d transitions in the buffer, %d updates) "
+                 "to %d -> %s", tc.algo.name, tc.env.id, start_step, len(buffer),
+                 loop.state.updates, tc.total_steps, run_dir)
+    else:
+        if tc.total_steps <= tc.algo.learning_starts:
+            log.warning("total_steps=%d <= algo.learning_starts=%d: the whole run is random "
+                        "warm-up and no gradient step will be taken", tc.total_steps,
+                        tc.algo.learning_starts)
+        log.info("training %s on %s for %d steps -> %s", tc.algo.name, tc.env.id,
+                 tc.total_steps, run_dir)
+
+    status, error, forced = "failed", None, False
     try:
         # Route console log lines through tqdm so they do not tear the progress bar.
-        with logging_redirect_tqdm():
+        with control.installed(), logging_redirect_tqdm():
             loop.run()
-        status = "completed"
+        status = "completed" if control.stop_signal is None else "interrupted"
     except KeyboardInterrupt:
-        status = "interrupted"
+        status, forced = "interrupted", True  # mid-step: keep the last good checkpoint
+    except RunFailedError as e:
+        error = e
     finally:
         logger.close()
-        wall = time.perf_counter() - start
         s = loop.state
-        summary = {
-            "algo": tc.algo.name,
-            "env": tc.env.id,
-            "seed": tc.seed,
-            "total_steps": tc.total_steps,
-            "steps_done": s.step,
-            # null (not NaN) when no evaluation happened, so the file stays strict JSON.
-            "final_eval_return_mean": _finite(s.last_eval_mean),
-            "final_eval_return_std": _finite(s.last_eval_std),
-            "best_eval_return_mean": _finite(s.best_eval_mean),
-            "wall_time_s": round(wall, 2),
-            "sps": round(s.step / wall, 2) if wall > 0 else None,
-            "status": status,
-        }
-        if status != "failed":
-            checkpoint()
-        write_json_atomic(run_dir / "summary.json", summary)
+        try:
+            if status == "completed" or (
+                status == "interrupted" and not forced and loop.last_checkpoint_step != s.step
+            ):
+                loop.checkpoint()
+        except RunFailedError as e:
+            status, error = "failed", e
+        loop.sync_wall_time()
+        summary = _summary(tc, s, status, error)
+        try:
+            write_json_atomic(run_dir / "summary.json", summary)
+        except OSError as e:
+            log.error("could not write %s: %s", run_dir / "summary.json", e)
         env.close()
         eval_env.close()
     log.info("%s: final eval return %.1f ± %.1f (%d steps, %.0f s)", status,
-             s.last_eval_mean, s.last_eval_std, s.step, wall)
+             s.last_eval_mean, s.last_eval_std, s.step, s.wall_time)
+    if error is not None:
+        if isinstance(error, NonFiniteError):
+            kept = (f"the last good checkpoint is {ckpt_path}" if ckpt_path.exists()
+                    else "no checkpoint had been written yet")
+            raise NonFiniteError(f"{error}; run stopped (status failed), {kept}") from None
+        raise error
     if status == "interrupted":
-        sys.exit(130)
+        signum = control.stop_signal or signal.SIGINT
+        log.info("interrupted by %s; re-run the same command (or resume=%s) to continue",
+                 signal.Signals(signum).name, run_dir)
+        sys.exit(128 + signum)
     return summary
+
+
+def _restore(
+    state: dict[str, Any],
+    agent: Agent,
+    buffer: ReplayBuffer,
+    loop: OffPolicyLoop,
+    env: gym.Env,
+    eval_env: gym.Env,
+    device: torch.device,
+) -> None:
+    """Put everything a checkpoint carries back in place, RNGs last."""
+    agent.load_state_dict(state["agent"])
+    if state["buffer"] is not None:
+        buffer.load_state_dict(state["buffer"])
+    else:
+        log.warning("the checkpoint holds no replay buffer (checkpoint.buffer=false): the "
+                    "buffer restarts empty and learning waits for %d new transitions",
+                    loop.cfg.algo.batch_size)
+    loop.load_state_dict(state["loop"])
+    load_env_state(env, state["env"]["train"])
+    load_env_state(eval_env, state["env"]["eval"])
+    set_global_rng_state(state["rng"])
+
+
+def _summary(
+    tc: TrainConfig, s: LoopState, status: str, error: Exception | None
+) -> dict[str, Any]:
+    summary: dict[str, Any] = {
+        "algo": tc.algo.name,
+        "env": tc.env.id,
+        "seed": tc.seed,
+        "total_steps": tc.total_steps,
+        "steps_done": s.step,
+        # null (not NaN) when no evaluation happened, so the file stays strict JSON.
+        "final_eval_return_mean": _finite(s.last_eval_mean),
+        "final_eval_return_std": _finite(s.last_eval_std),
+        "best_eval_return_mean": _finite(s.best_eval_mean),
+        "wall_time_s": round(s.wall_time, 2),
+        "sps": round(s.step / s.wall_time, 2) if s.wall_time > 0 else None,
+        "status": status,
+    }
+    if error is not None:
+        summary["error"] = str(error)
+    return summary
+
+
+def _read_summary(run_dir: Path, state: dict[str, Any]) -> dict[str, Any]:
+    """The summary of a run that is already complete (rebuilt from its checkpoint if lost)."""
+    path = run_dir / "summary.json"
+    if path.is_file():
+        with open(path) as f:
+            data: dict[str, Any] = json.load(f)
+        if data.get("status") == "completed":
+            return data
+    tc = load_train_config(state["config"])
+    return _summary(tc, LoopState(**state["loop"]["counters"]), "completed", None)
 
 
 def save_hydra_files(cfg: DictConfig, run_dir: Path) -> None:
@@ -179,20 +312,58 @@ def save_hydra_files(cfg: DictConfig, run_dir: Path) -> None:
 def _remove_if_empty(run_dir: Path) -> None:
     """A run refused before it started leaves no directory behind (only Hydra's own files)."""
     names = {p.name for p in run_dir.iterdir()} if run_dir.is_dir() else set()
-    if names <= {"train.log"}:
-        shutil.rmtree(run_dir, ignore_errors=True)
+    if not names <= {"train.log"}:
+        return
+    shutil.rmtree(run_dir, ignore_errors=True)
+    # Hydra also made the parents (runs/<Env>/<algo>/); drop those left empty, up to the cwd.
+    cwd = Path.cwd().resolve()
+    for parent in run_dir.resolve().parents:
+        if parent == cwd or cwd not in parent.parents:
+            break
+        try:
+            parent.rmdir()
+        except OSError:
+            break
+
+
+def _move_log_file(run_dir: Path) -> None:
+    """With ``resume=<run dir>`` Hydra has opened ``train.log`` in a new dir of its own; log
+    into the resumed run's ``train.log`` instead, appending."""
+    root = logging.getLogger()
+    for handler in list(root.handlers):
+        if isinstance(handler, logging.FileHandler):
+            moved = logging.FileHandler(run_dir / "train.log", mode="a")
+            moved.setFormatter(handler.formatter)
+            moved.setLevel(handler.level)
+            root.removeHandler(handler)
+            handler.close()
+            root.addHandler(moved)
 
 
 @hydra.main(version_base=None, config_path="pkg://drlzoo.configs", config_name="config")
 def _app(cfg: DictConfig) -> float:
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    hydra_cfg = HydraConfig.get()
+    hydra_dir = Path(hydra_cfg.runtime.output_dir)
+    run_dir, explicit = hydra_dir, None
     try:
-        summary = train(cfg, run_dir)
+        if cfg.get("resume") is not None:
+            if hydra_cfg.mode == RunMode.MULTIRUN:
+                raise ConfigError(
+                    "resume=<run dir> resumes one run; to resume a sweep, re-run the sweep "
+                    "command with the same hydra.sweep.dir"
+                )
+            run_dir, explicit = Path(cfg.resume), override_keys(hydra_cfg.overrides.task)
+            if run_dir.is_dir() and run_dir.resolve() != hydra_dir.resolve():
+                _move_log_file(run_dir)
+                _remove_if_empty(hydra_dir)
+        summary = train(cfg, run_dir, explicit)
     except DrlzooError as e:
         print(f"drlzoo: error: {e}", file=sys.stderr)
-        _remove_if_empty(run_dir)
-        sys.exit(2)
-    return float(summary["final_eval_return_mean"])
+        if e.exit_code == 2:
+            _remove_if_empty(hydra_dir)
+        sys.exit(e.exit_code)
+    final = summary["final_eval_return_mean"]
+    return float("nan") if final is None else float(final)
 
 
 def main() -> None:

@@ -14,6 +14,7 @@ import gymnasium as gym
 import numpy as np
 
 from drlzoo.errors import ConfigError
+from drlzoo.rng import generator_state, make_numpy_generator
 
 
 def import_env_modules(modules: list[str]) -> None:
@@ -61,3 +62,33 @@ def make_env(env_cfg: Any, seed: int, render_mode: str | None = None) -> gym.Env
     env.action_space.seed(seed)
     env.observation_space.seed(seed)
     return env
+
+
+def env_state(env: gym.Env) -> dict[str, Any]:
+    """What a resumed run needs to continue an env's randomness: the env's own RNG (initial
+    states on reset), its action space's RNG (the random warm-up actions), and the
+    ``state_dict()`` of any wrapper that keeps statistics (e.g. observation normalisation).
+
+    The simulator's mid-episode state is not saved: a resumed run starts a fresh episode,
+    and the run that wrote the checkpoint does the same (see ``loops/off_policy.py``).
+    """
+    wrappers: list[dict[str, Any]] = []
+    e: Any = env
+    while isinstance(e, gym.Wrapper):
+        wrappers.append(e.state_dict() if hasattr(e, "state_dict") else {})
+        e = e.env
+    return {
+        "np_random": generator_state(env.unwrapped.np_random),
+        "action_space": generator_state(env.action_space.np_random),
+        "wrappers": wrappers,
+    }
+
+
+def load_env_state(env: gym.Env, state: dict[str, Any]) -> None:
+    env.unwrapped.np_random = make_numpy_generator(state["np_random"])
+    env.action_space.np_random.bit_generator.state = state["action_space"]
+    e: Any = env
+    for wrapper_state in state["wrappers"]:
+        if wrapper_state:
+            e.load_state_dict(wrapper_state)
+        e = e.env

@@ -3,6 +3,11 @@
 It knows no algorithm's maths: it asks the agent for actions and hands it sampled batches.
 Per env step the hot path is one actor forward, one env step, one buffer write and
 ``gradient_steps`` updates; metrics stay tensors and are reduced every ``log.every`` steps.
+
+Every checkpoint is an episode boundary. The simulator's mid-episode state cannot be saved
+in general, so a resumed run starts a fresh episode; the run that wrote the checkpoint cuts
+its episode at the same point (the transitions stored so far bootstrap as after a time
+limit). A run resumed from any checkpoint therefore repeats the original run exactly.
 """
 
 from __future__ import annotations
@@ -11,7 +16,7 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -19,6 +24,8 @@ import torch
 
 from drlzoo.agents import Agent
 from drlzoo.buffers import ReplayBuffer
+from drlzoo.control import RunControl
+from drlzoo.errors import NonFiniteError
 from drlzoo.logger import RunLogger
 from drlzoo.loops.evaluation import obs_tensor, run_episodes
 
@@ -37,6 +44,7 @@ class LoopState:
     last_eval_std: float = math.nan
     best_eval_mean: float = -math.inf
     last_episode_return: float = math.nan
+    wall_time: float = 0.0  # seconds of training over every segment of a resumed run
 
 
 class MetricMeans:
@@ -55,11 +63,28 @@ class MetricMeans:
                 self.sums[k] = v.clone()
                 self.counts[k] = 1
 
+    def state_dict(self) -> dict[str, Any]:
+        return {"sums": dict(self.sums), "counts": dict(self.counts)}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.sums, self.counts = dict(state["sums"]), dict(state["counts"])
+
     def pop(self) -> dict[str, float]:
         means = {k: float(v) / self.counts[k] for k, v in self.sums.items()}
         self.sums.clear()
         self.counts.clear()
         return means
+
+
+def check_finite(metrics: dict[str, torch.Tensor], step: int, update: int) -> None:
+    """Stop on the first NaN/inf metric of an update, naming it: one fused check per update
+    (about 10 us against milliseconds for the update itself)."""
+    if bool(torch.isfinite(torch.stack(list(metrics.values()))).all()):
+        return
+    name, value = next((k, float(v)) for k, v in metrics.items() if not math.isfinite(float(v)))
+    raise NonFiniteError(
+        f"non-finite loss: loss/{name} = {value} at step {step} (gradient step {update})"
+    )
 
 
 class OffPolicyLoop:
@@ -75,13 +100,39 @@ class OffPolicyLoop:
         logger: RunLogger,
         device: torch.device,
         checkpoint_fn: Callable[[], None] | None = None,
-        state: LoopState | None = None,
+        control: RunControl | None = None,
     ) -> None:
         self.cfg, self.agent, self.env, self.eval_env = cfg, agent, env, eval_env
         self.buffer, self.logger, self.device = buffer, logger, device
         self.checkpoint_fn = checkpoint_fn
-        self.state = state or LoopState()
+        self.control = control or RunControl()
+        self.state = LoopState()
+        self.metrics = MetricMeans()
+        self.last_checkpoint_step = -1
+        self._episode_over = True
+        self._wall_base, self._t_start = 0.0, time.perf_counter()
 
+    # -- checkpointed state ------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        self.sync_wall_time()
+        return {"counters": asdict(self.state), "metrics": self.metrics.state_dict()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.state = LoopState(**state["counters"])
+        self.metrics.load_state_dict(state["metrics"])
+        self.last_checkpoint_step = self.state.step
+        self._wall_base = self.state.wall_time
+
+    def sync_wall_time(self) -> None:
+        self.state.wall_time = self._wall_base + time.perf_counter() - self._t_start
+
+    def checkpoint(self) -> None:
+        if self.checkpoint_fn is not None:
+            self.checkpoint_fn()
+        self.last_checkpoint_step = self.state.step
+        self._episode_over = True  # the cut: see the module docstring
+
+    # -- the loop ------------------------------------------------------------------------------
     def evaluate(self) -> None:
         s, cfg = self.state, self.cfg
         # Seed the eval env once; later rounds continue its RNG (reproducible, not identical).
@@ -97,15 +148,26 @@ class OffPolicyLoop:
         log.info("step %d  eval return %.1f ± %.1f", s.step, s.last_eval_mean, s.last_eval_std)
 
     def run(self) -> LoopState:
+        """Train to ``total_steps``, or until a stop signal; then (only if not stopped) run the
+        final evaluation. Raises NonFiniteError on a NaN/inf loss."""
         cfg, algo, s = self.cfg, self.cfg.algo, self.state
-        env, agent, buffer = self.env, self.agent, self.buffer
-        metrics = MetricMeans()
-        obs, _ = env.reset(seed=cfg.seed if s.step == 0 else None)
-        agent.reset()
+        env, agent, buffer, metrics, control = (
+            self.env, self.agent, self.buffer, self.metrics, self.control
+        )
+        self._t_start, self._wall_base = time.perf_counter(), s.wall_time
+        self._episode_over = True
+        obs: Any = None
         ep_return, ep_length = 0.0, 0
         t_log, step_log = time.perf_counter(), s.step
 
         while s.step < cfg.total_steps:
+            if self._episode_over:
+                # Only the very first reset is seeded; later ones (also after a resume)
+                # continue the env's RNG, which checkpoints carry.
+                obs, _ = env.reset(seed=cfg.seed if s.step == 0 else None)
+                agent.reset()
+                ep_return, ep_length, self._episode_over = 0.0, 0, False
+
             # 1. act: uniform random warm-up, then the agent's exploration policy.
             if s.step < algo.learning_starts:
                 action = env.action_space.sample()
@@ -127,17 +189,20 @@ class OffPolicyLoop:
                     {"train/episode_return": ep_return, "train/episode_length": ep_length}, s.step
                 )
                 self.logger.postfix(ret=ep_return)
-                obs, _ = env.reset()
-                agent.reset()
-                ep_return, ep_length = 0.0, 0
+                self._episode_over = True
 
-            # 3. learn.
-            if s.step >= algo.learning_starts and s.step % algo.train_freq == 0:
+            # 3. learn (after a resume without a saved buffer, once a batch is collected).
+            if (
+                s.step >= algo.learning_starts and s.step % algo.train_freq == 0
+                and len(buffer) >= algo.batch_size
+            ):
                 for _ in range(algo.gradient_steps):
-                    metrics.add(agent.update(buffer.sample(algo.batch_size)))
+                    update_metrics = agent.update(buffer.sample(algo.batch_size))
                     s.updates += 1
+                    check_finite(update_metrics, s.step, s.updates)
+                    metrics.add(update_metrics)
 
-            # 4. log, evaluate, checkpoint.
+            # 4. log, evaluate, checkpoint, obey signals.
             if s.step % cfg.log.every == 0:
                 now = time.perf_counter()
                 sps = (s.step - step_log) / max(now - t_log, 1e-9)
@@ -147,13 +212,17 @@ class OffPolicyLoop:
                 self.logger.advance_to(s.step)
             if cfg.eval.every and s.step % cfg.eval.every == 0 and s.step < cfg.total_steps:
                 self.evaluate()
-            if (
-                self.checkpoint_fn is not None and cfg.checkpoint.every
-                and s.step % cfg.checkpoint.every == 0 and s.step < cfg.total_steps
-            ):
-                self.checkpoint_fn()
+            due = cfg.checkpoint.every and s.step % cfg.checkpoint.every == 0
+            if (due and s.step < cfg.total_steps) or control.checkpoint_requested:
+                self.checkpoint()
+                if control.checkpoint_requested:
+                    control.checkpoint_requested = False
+                    log.info("step %d: checkpoint written on request (SIGUSR1)", s.step)
+            if control.stop_signal is not None:
+                self.sync_wall_time()
+                return s
 
         self.logger.advance_to(s.step)
         self.evaluate()  # always once more at the end: this is final_eval_return_*
+        self.sync_wall_time()
         return s
-

@@ -1,0 +1,141 @@
+"""Resume after SIGKILL, SIGTERM and SIGUSR1, through the real CLI (issue 3).
+
+A run resumed from any checkpoint must repeat the uninterrupted run exactly: the final
+checkpoints (networks, optimizers, alpha, buffer, counters, every RNG) are compared bitwise,
+so nothing that a resume should restore can be silently reset.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import signal
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.robust.common import (
+    FAULT, REPO, SMALL_SAC, TRAIN, assert_same, load, run, scalars, start, wait_for,
+    wait_for_file,
+)
+
+EVAL_LINE = re.compile(r"step (\d+)  eval return")
+RESUME_LINE = re.compile(
+    r"resuming sac on Pendulum-v1 from step (\d+) \((\d+) transitions in the buffer, "
+    r"(\d+) updates\)"
+)
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    tmp = tmp_path_factory.mktemp("uninterrupted")
+    proc = run([*TRAIN, *SMALL_SAC, f"hydra.run.dir={tmp / 'run'}"], cwd=REPO)
+    assert proc.returncode == 0, proc.stderr
+    return tmp / "run"
+
+
+def eval_step(line: str) -> int:
+    m = EVAL_LINE.search(line)
+    return int(m.group(1)) if m else -1
+
+
+def resume_and_compare(run_dir: Path, reference: Path, killed_at: int) -> None:
+    """Re-run the same command; the result must equal the uninterrupted run bitwise."""
+    lost_from = load(run_dir)["loop"]["counters"]["step"] if (
+        run_dir / "checkpoints" / "last.pt").exists() else 0
+    assert killed_at - lost_from <= 1000, "more than checkpoint.every steps lost"
+    proc = run([*TRAIN, *SMALL_SAC, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    assert proc.returncode == 0, proc.stderr
+    log = (run_dir / "train.log").read_text()
+    if lost_from:
+        # The resumed process starts where the checkpoint stopped, not from zero.
+        m = RESUME_LINE.search(log)
+        assert m is not None, log
+        ckpt_step = int(m.group(1))
+        assert ckpt_step == lost_from and int(m.group(2)) == lost_from
+        assert int(m.group(3)) == lost_from - 500 + 1  # one update per step after warm-up
+    assert not list((run_dir / "checkpoints").glob("*.tmp"))
+    final, ref = load(run_dir), load(reference)
+    assert final["loop"]["counters"]["step"] == 3000
+    assert_same(final, ref)
+    # TensorBoard shows the same curve as the uninterrupted run: points the killed process
+    # logged after its checkpoint are purged, none is duplicated, nothing restarts at 0.
+    for tag in ("eval/return_mean", "loss/critic", "loss/alpha"):
+        assert scalars(run_dir, tag) == scalars(reference, tag), tag
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["steps_done"] == 3000
+
+
+def test_sigkill_before_the_first_checkpoint_restarts_cleanly(
+    uninterrupted: Path, tmp_path: Path
+) -> None:
+    run_dir = tmp_path / "run"
+    proc = start([*TRAIN, *SMALL_SAC, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    killed_at = eval_step(wait_for(proc, lambda line: eval_step(line) == 750))
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    assert not (run_dir / "checkpoints" / "last.pt").exists()
+    resume_and_compare(run_dir, uninterrupted, killed_at)
+
+
+def test_sigkill_between_checkpoints_resumes_exactly(uninterrupted: Path, tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    proc = start([*TRAIN, *SMALL_SAC, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    killed_at = eval_step(wait_for(proc, lambda line: eval_step(line) == 1750))
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    assert load(run_dir)["loop"]["counters"]["step"] == 1000
+    resume_and_compare(run_dir, uninterrupted, killed_at)
+
+
+def test_sigkill_during_a_checkpoint_write_keeps_the_previous_one(
+    uninterrupted: Path, tmp_path: Path
+) -> None:
+    run_dir, marker = tmp_path / "run", tmp_path / "writing"
+    proc = start([*FAULT, f"hang-in-checkpoint-write=2:{marker}", *SMALL_SAC,
+                  f"hydra.run.dir={run_dir}"], cwd=REPO)
+    wait_for_file(marker)  # the step-2000 checkpoint is being written
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    assert (run_dir / "checkpoints" / "last.pt.tmp").exists()  # the unfinished write
+    assert load(run_dir)["loop"]["counters"]["step"] == 1000  # the last good one, loadable
+    resume_and_compare(run_dir, uninterrupted, killed_at=2000)
+
+
+def test_sigterm_checkpoints_and_exits_quickly_and_resume_matches(
+    uninterrupted: Path, tmp_path: Path
+) -> None:
+    run_dir = tmp_path / "run"
+    proc = start([*TRAIN, *SMALL_SAC, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    wait_for(proc, lambda line: eval_step(line) == 1250)
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGTERM)
+    out, _ = proc.communicate(timeout=30)
+    assert time.monotonic() - sent < 30
+    assert proc.returncode == 128 + signal.SIGTERM, out
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["status"] == "interrupted"
+    ckpt = load(run_dir)  # loadable, and holds the very step the run stopped at
+    assert ckpt["loop"]["counters"]["step"] == summary["steps_done"] >= 1250
+    # A SIGTERM checkpoint is an episode boundary like any other, so the resumed run is
+    # reproducible, but not the uninterrupted run: that one has no boundary here.
+    proc2 = run([*TRAIN, *SMALL_SAC, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    assert proc2.returncode == 0, proc2.stderr
+    steps = [s for s, _ in scalars(run_dir, "eval/return_mean")]
+    assert steps == sorted(set(steps)) and steps[-1] == 3000
+
+
+def test_sigusr1_writes_a_checkpoint_and_carries_on(tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    args = [a for a in SMALL_SAC if not a.startswith("checkpoint.every")]
+    proc = start([*TRAIN, *args, "checkpoint.every=0", f"hydra.run.dir={run_dir}"], cwd=REPO)
+    wait_for(proc, lambda line: eval_step(line) == 1000)
+    proc.send_signal(signal.SIGUSR1)
+    line = wait_for(proc, lambda line: "checkpoint written on request (SIGUSR1)" in line)
+    step = int(re.search(r"step (\d+):", line).group(1))  # type: ignore[union-attr]
+    assert 1000 <= step < 3000
+    out, _ = proc.communicate(timeout=240)
+    assert proc.returncode == 0, out
+    assert json.loads((run_dir / "summary.json").read_text())["status"] == "completed"
+    assert load(run_dir)["loop"]["counters"]["step"] == 3000
