@@ -37,7 +37,7 @@ PUBLISHED = {
 
 
 def run_one(algo: str, env: str, seed: int, steps: int, runs_root: Path, extra: list[str],
-            out_dir: Path) -> dict:
+            out_dir: Path, workers: int) -> dict:
     run_dir = runs_root / env / algo / f"seed{seed}"
     if run_dir.exists():  # a run cut off earlier: start it again from scratch
         shutil.rmtree(run_dir)
@@ -52,7 +52,7 @@ def run_one(algo: str, env: str, seed: int, steps: int, runs_root: Path, extra: 
     record = {
         "command": " ".join(cmd[1:]), "commit": commit, "summary": summary,
         "eval_curve": eval_curve(run_dir), "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
-        "wall_s": round(time.time() - t, 1),
+        "wall_s": round(time.time() - t, 1), "machine": machine(), "parallel_runs": workers,
     }
     (out_dir / f"{algo}_seed{seed}.json").write_text(json.dumps(record, indent=1) + "\n")
     return record
@@ -61,20 +61,25 @@ def run_one(algo: str, env: str, seed: int, steps: int, runs_root: Path, extra: 
 def write_report(name: str, args: argparse.Namespace, argv: list[str]) -> Path:
     out_dir = RESULTS / name
     done = sorted(out_dir.glob("*_seed*.json"))
-    commits = ", ".join(sorted({json.loads(p.read_text()).get("commit", "?") for p in done}))
+    records = [json.loads(p.read_text()) for p in done]
+    commits = ", ".join(sorted({r.get("commit", "?") for r in records}))
+    machines: dict[str, list[str]] = {}
+    for p, r in zip(done, records, strict=True):
+        where = (f"{r.get('machine', 'not recorded')}, "
+                 f"{r.get('parallel_runs', '?')} run(s) at a time")
+        machines.setdefault(where, []).append(p.stem)
     lines = [
         f"# Returns benchmark: {args.env}, {args.steps:,} env steps",
         "",
         f"- Command (latest invocation): `python benchmarks/returns.py {' '.join(argv)}`; "
         "the runs themselves are the `command` in each JSON",
-        f"- Machine: {machine()}",
-        f"- drlzoo commits of the runs: {commits}; one torch thread per run, "
-        f"{args.workers} runs at a time",
+        *[f"- Machine of {', '.join(sorted(runs))}: {where}" for where, runs in machines.items()],
+        f"- drlzoo commits of the runs: {commits}; one torch thread per run",
         "- Score: final deterministic evaluation (10 episodes) at the last step; ± is the std "
         "over seeds. Best = best evaluation of the run (every 5,000 steps).",
         "",
         "| algo | seeds | final eval, mean ± std over seeds | per seed | best eval (mean) "
-        "| wall time per run | steps/s | published at this budget |",
+        "| wall time per seed | steps/s per seed | published at this budget |",
         "|---|---|---|---|---|---|---|---|",
     ]
     # Report every finished run of this benchmark, also those from earlier invocations.
@@ -96,8 +101,8 @@ def write_report(name: str, args: argparse.Namespace, argv: list[str]) -> Path:
         lines.append(
             f"| {algo} | {len(recs)} | {statistics.mean(finals):.1f} ± {std:.1f} "
             f"| {per_seed} | {statistics.mean(bests):.1f} "
-            f"| {statistics.median(walls) / 60:.1f} min "
-            f"| {statistics.median(sps):.1f} | {pub} |"
+            f"| {', '.join(f'{w / 60:.0f} min' for w in walls)} "
+            f"| {', '.join(f'{x:.0f}' for x in sps)} | {pub} |"
         )
     lines += ["", "Per-run summaries and eval curves: "
               f"[`benchmarks/results/{name}/`]({name}/).", ""]
@@ -127,7 +132,8 @@ def main() -> None:
     write_report(name, args, argv)
     with ThreadPoolExecutor(max_workers=args.workers) as pool:
         futures = {pool.submit(run_one, a, args.env, s, args.steps, args.runs_root,
-                               args.overrides, out_dir): (a, s) for a, s in todo}
+                               args.overrides, out_dir, args.workers): (a, s)
+                   for a, s in todo}
         for fut in as_completed(futures):
             a, s = futures[fut]
             rec = fut.result()

@@ -162,16 +162,8 @@ def train(cfg: DictConfig, run_dir: Path, explicit: set[str] | None = None) -> d
     control = RunControl()
 
     def checkpoint() -> None:
-        payload = {
-            "algo": tc.algo.name,
-            "env_id": tc.env.id,
-            "config": container,
-            "agent": agent.state_dict(),
-            "buffer": buffer.state_dict() if tc.checkpoint.buffer else None,
-            "loop": loop.state_dict(),
-            "rng": global_rng_state(),
-            "env": {"train": env_state(env), "eval": env_state(eval_env)},
-        }
+        payload = checkpoint_payload(tc, container, agent, buffer, loop.state_dict(), env,
+                                     eval_env)
         bad = first_nonfinite(payload["agent"], "agent")
         if bad is not None:
             raise NonFiniteError(f"non-finite parameter {bad} at step {loop.state.step}")
@@ -234,6 +226,28 @@ def train(cfg: DictConfig, run_dir: Path, explicit: set[str] | None = None) -> d
                  signal.Signals(signum).name, run_dir)
         sys.exit(128 + signum)
     return summary
+
+
+def checkpoint_payload(
+    tc: TrainConfig,
+    config: dict[str, Any],
+    agent: Agent,
+    buffer: ReplayBuffer,
+    loop_state: dict[str, Any],
+    env: gym.Env,
+    eval_env: gym.Env,
+) -> dict[str, Any]:
+    """Everything a resume needs, as plain containers of tensors and numbers."""
+    return {
+        "algo": tc.algo.name,
+        "env_id": tc.env.id,
+        "config": config,
+        "agent": agent.state_dict(),
+        "buffer": buffer.state_dict() if tc.checkpoint.buffer else None,
+        "loop": loop_state,
+        "rng": global_rng_state(),
+        "env": {"train": env_state(env), "eval": env_state(eval_env)},
+    }
 
 
 def _restore(

@@ -23,7 +23,7 @@ CASES = [
     (["env.imports=[no_such_module]"], "env.imports: cannot import module 'no_such_module'"),
     (["threads=0"], "threads must be 'auto' or a positive integer"),
     (["device=gpu"], "device must be one of auto, cpu, cuda"),
-    (["resume=somewhere"], "resume is not supported yet"),
+    (["resume=somewhere"], "resume=somewhere: no such run dir"),
 ]
 
 

@@ -50,7 +50,7 @@ def test_train_writes_the_contract_artefacts_and_evaluate_loads_them(tmp_path: P
     assert last == pytest.approx(summary["final_eval_return_mean"], rel=1e-6)
 
     ckpt = torch.load(run_dir / "checkpoints" / "last.pt", weights_only=True)
-    assert ckpt["format_version"] == 1 and ckpt["loop"]["step"] == 1500
+    assert ckpt["format_version"] == 2 and ckpt["loop"]["counters"]["step"] == 1500
     assert ckpt["buffer"]["size"] == 1500 and ckpt["config"]["algo"]["name"] == "td3"
     assert not list((run_dir / "checkpoints").glob("*.tmp"))
 
@@ -61,15 +61,22 @@ def test_train_writes_the_contract_artefacts_and_evaluate_loads_them(tmp_path: P
     assert out.returncode == 0, out.stderr
     assert "over 3 deterministic episodes" in out.stdout
 
-    # Re-running into a finished run dir must not overwrite any of it.
+    # Re-running into a finished run dir overwrites none of it: the same command has nothing
+    # left to do, a different one is refused.
     record = (run_dir / ".hydra" / "config.yaml").read_text()
-    again = subprocess.run(
-        [sys.executable, "-m", "drlzoo.train", "algo=td3", "env=Pendulum", "total_steps=1500",
-         f"hydra.run.dir={run_dir}"], capture_output=True, text=True, timeout=300, cwd=tmp_path,
-    )
-    assert again.returncode == 2 and "refusing to overwrite" in again.stderr
+    ckpt_bytes = (run_dir / "checkpoints" / "last.pt").read_bytes()
+    same = [sys.executable, "-m", "drlzoo.train", "algo=td3", "env=Pendulum",
+            "total_steps=1500", "algo.learning_starts=500", "algo.hidden_sizes=[32,32]",
+            "eval.every=500", "eval.episodes=2", "log.every=250", "checkpoint.every=1000",
+            f"hydra.run.dir={run_dir}"]
+    again = subprocess.run(same, capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert again.returncode == 0 and "nothing to do" in again.stderr, again.stderr
+    other = subprocess.run([*same, "seed=1"], capture_output=True, text=True, timeout=300,
+                           cwd=tmp_path)
+    assert other.returncode == 2 and "the config differs" in other.stderr, other.stderr
     assert json.loads((run_dir / "summary.json").read_text()) == summary
     assert (run_dir / ".hydra" / "config.yaml").read_text() == record
+    assert (run_dir / "checkpoints" / "last.pt").read_bytes() == ckpt_bytes
 
 
 def test_ctrl_c_leaves_an_interrupted_summary_and_a_loadable_checkpoint(tmp_path: Path) -> None:
@@ -92,4 +99,4 @@ def test_ctrl_c_leaves_an_interrupted_summary_and_a_loadable_checkpoint(tmp_path
     assert summary["status"] == "interrupted" and 0 < summary["steps_done"] < 100_000
     assert summary["final_eval_return_mean"] is None  # strict JSON: null, not NaN
     ckpt = torch.load(run_dir / "checkpoints" / "last.pt", weights_only=True)
-    assert ckpt["loop"]["step"] == summary["steps_done"]
+    assert ckpt["loop"]["counters"]["step"] == summary["steps_done"]

@@ -26,8 +26,10 @@ FAULT = [sys.executable, "-m", "tests.robust.fault_runner"]
 REPO = Path(__file__).resolve().parents[2]
 
 
-def run(cmd: list[str], cwd: Path, **kw: Any) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, timeout=300, **kw)
+def run(
+    cmd: list[str], cwd: Path, timeout: float = 300, **kw: Any
+) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, timeout=timeout, **kw)
 
 
 def start(cmd: list[str], cwd: Path, env: dict[str, str] | None = None) -> subprocess.Popen[str]:

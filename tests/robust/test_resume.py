@@ -16,7 +16,16 @@ from pathlib import Path
 import pytest
 
 from tests.robust.common import (
-    FAULT, REPO, SMALL_SAC, TRAIN, assert_same, load, run, scalars, start, wait_for,
+    FAULT,
+    REPO,
+    SMALL_SAC,
+    TRAIN,
+    assert_same,
+    load,
+    run,
+    scalars,
+    start,
+    wait_for,
     wait_for_file,
 )
 
