@@ -189,7 +189,7 @@ def train(cfg: DictConfig, run_dir: Path, explicit: set[str] | None = None) -> d
         # Route console log lines through tqdm so they do not tear the progress bar.
         with control.installed(), logging_redirect_tqdm():
             loop.run()
-        status = "completed" if control.stop_signal is None else "interrupted"
+        status = "interrupted" if loop.stopped else "completed"
     except KeyboardInterrupt:
         status, forced = "interrupted", True  # mid-step: keep the last good checkpoint
     except RunFailedError as e:
@@ -221,7 +221,7 @@ def train(cfg: DictConfig, run_dir: Path, explicit: set[str] | None = None) -> d
             raise NonFiniteError(f"{error}; run stopped (status failed), {kept}") from None
         raise error
     if status == "interrupted":
-        signum = control.stop_signal or signal.SIGINT
+        signum = control.stop_signal if loop.stopped and control.stop_signal else signal.SIGINT
         log.info("interrupted by %s; re-run the same command (or resume=%s) to continue",
                  signal.Signals(signum).name, run_dir)
         sys.exit(128 + signum)
@@ -303,8 +303,12 @@ def _read_summary(run_dir: Path, state: dict[str, Any]) -> dict[str, Any]:
             data: dict[str, Any] = json.load(f)
         if data.get("status") == "completed":
             return data
+    # Only a completed run writes a checkpoint at its last step, so the run is complete;
+    # its summary.json was lost (e.g. the disk filled up after the final checkpoint).
     tc = load_train_config(state["config"])
-    return _summary(tc, LoopState(**state["loop"]["counters"]), "completed", None)
+    summary = _summary(tc, LoopState(**state["loop"]["counters"]), "completed", None)
+    write_json_atomic(path, summary)
+    return summary
 
 
 def save_hydra_files(cfg: DictConfig, run_dir: Path) -> None:

@@ -70,7 +70,7 @@ def test_train_writes_the_contract_artefacts_and_evaluate_loads_them(tmp_path: P
             "eval.every=500", "eval.episodes=2", "log.every=250", "checkpoint.every=1000",
             f"hydra.run.dir={run_dir}"]
     again = subprocess.run(same, capture_output=True, text=True, timeout=300, cwd=tmp_path)
-    assert again.returncode == 0 and "nothing to do" in again.stderr, again.stderr
+    assert again.returncode == 0 and "nothing to do" in again.stdout, again.stdout
     other = subprocess.run([*same, "seed=1"], capture_output=True, text=True, timeout=300,
                            cwd=tmp_path)
     assert other.returncode == 2 and "the config differs" in other.stderr, other.stderr

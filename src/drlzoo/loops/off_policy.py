@@ -109,6 +109,7 @@ class OffPolicyLoop:
         self.state = LoopState()
         self.metrics = MetricMeans()
         self.last_checkpoint_step = -1
+        self.stopped = False  # set when a stop signal ended run() before total_steps
         self._episode_over = True
         self._wall_base, self._t_start = 0.0, time.perf_counter()
 
@@ -218,7 +219,9 @@ class OffPolicyLoop:
                 if control.checkpoint_requested:
                     control.checkpoint_requested = False
                     log.info("step %d: checkpoint written on request (SIGUSR1)", s.step)
-            if control.stop_signal is not None:
+            # A stop on the very last step still gets its final evaluation below.
+            if control.stop_signal is not None and s.step < cfg.total_steps:
+                self.stopped = True
                 self.sync_wall_time()
                 return s
 
