@@ -33,6 +33,7 @@ PUBLISHED = {
     ("sac", "HalfCheetah", 100_000): "6514.6 ± 514.2 (Tianshou, v3, 10 seeds)",
     ("td3", "Hopper", 100_000): "659.5 ± 752.3 (TD3 authors' curves, v1, 10 seeds)",
     ("sac", "Hopper", 100_000): "2613.5 ± 990.8 (Tianshou, v3, 10 seeds)",
+    ("dqn", "CartPole", 50_000): "500 (SB3 rl-zoo benchmark, 5e4 steps)",
 }
 
 

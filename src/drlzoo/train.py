@@ -78,12 +78,29 @@ def build(tc: TrainConfig, device: torch.device) -> tuple[gym.Env, gym.Env, Agen
     agent = build_agent(
         tc.algo, env.observation_space, env.action_space, device, tc.seed, tc.env.id
     )
-    assert env.observation_space.shape is not None and env.action_space.shape is not None
-    buffer = ReplayBuffer(
-        tc.algo.buffer_size, env.observation_space.shape, env.action_space.shape,
-        device=device, seed=tc.seed,
-    )
+    buffer = make_buffer(tc.algo, env.observation_space, env.action_space, device, tc.seed)
     return env, eval_env, agent, buffer
+
+
+def make_buffer(
+    algo: Any, obs_space: gym.Space, action_space: gym.Space, device: torch.device, seed: int
+) -> ReplayBuffer:
+    """The replay buffer an off-policy config asks for: storage by observation and action
+    type, the sampler by ``algo.prioritized``, n-step returns by ``algo.n_step``."""
+    assert obs_space.shape is not None
+    sampler = None
+    if algo.prioritized:
+        from drlzoo.buffers.prioritized import PrioritizedSampler
+
+        sampler = PrioritizedSampler(algo.buffer_size, algo.per_alpha, algo.per_beta0,
+                                     algo.per_eps, seed=seed, device=device)
+    discrete = isinstance(action_space, gym.spaces.Discrete)
+    assert discrete or action_space.shape is not None
+    return ReplayBuffer(
+        algo.buffer_size, obs_space.shape, () if discrete else tuple(action_space.shape or ()),
+        device=device, seed=seed, action_dtype=torch.int64 if discrete else torch.float32,
+        sampler=sampler, n_step=algo.n_step, gamma=algo.gamma,
+    )
 
 
 def _finite(x: float) -> float | None:

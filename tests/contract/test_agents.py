@@ -22,7 +22,13 @@ AGENTS = [
     ("td3", "Pendulum", []),
     ("sac", "Pendulum", []),
     ("sac", "HalfCheetah", []),
+    ("dqn", "CartPole", ["algo.target_update_interval=2"]),
+    ("dqn", "CartPole", ["algo.target_update_interval=2", "algo.double=true",
+                         "algo.dueling=true", "algo.prioritized=true", "algo.n_step=3"]),
+    ("sac", "Pendulum", ["algo.prioritized=true", "algo.n_step=3"]),
 ]
+# The 2000-step determinism check: one of each family and the buffers' variants.
+DETERMINISM = [AGENTS[1], AGENTS[2], AGENTS[3], AGENTS[6], AGENTS[7]]
 SMALL = ["algo.hidden_sizes=[32,32]", "algo.batch_size=16", "algo.buffer_size=5000"]
 
 
@@ -36,14 +42,14 @@ def filled(agent_env, buffer, n: int = 200) -> None:
     for _ in range(n):
         a = agent_env.action_space.sample()
         nxt, r, term, trunc, _ = agent_env.step(a)
-        buffer.add(obs, a, float(r), nxt, bool(term))
+        buffer.add(obs, a, float(r), nxt, bool(term), bool(trunc))
         obs = agent_env.reset()[0] if term or trunc else nxt
 
 
 def target_pairs(agent) -> list[tuple[nn.Module, nn.Module]]:
     """(target, online) pairs, by the naming convention ``<net>_target`` / ``<net>``."""
     names = [n for n in vars(agent) if n.endswith("_target")]
-    assert names, "every actor-critic agent has target networks"
+    assert names, "every agent has target networks"
     return [(getattr(agent, n), getattr(agent, n.removesuffix("_target"))) for n in names]
 
 
@@ -71,6 +77,8 @@ def test_update_runs_and_reports_finite_metrics(setup) -> None:
 
 def test_actor_loss_leaves_critic_gradients_at_zero(setup) -> None:
     _, _, agent, buffer = setup
+    if not hasattr(agent, "actor"):
+        pytest.skip("a value-based agent has no actor loss")
     agent.critic.zero_grad(set_to_none=True)
     agent.actor.zero_grad(set_to_none=True)
     loss = actor_loss(agent, buffer.sample(16))
@@ -141,8 +149,11 @@ class Recorder:
     def reset(self) -> None:
         self.agent.reset()
 
+    def set_progress(self, fraction: float) -> None:
+        self.agent.set_progress(fraction)
 
-@pytest.mark.parametrize("algo,env_name,extra", AGENTS[1:4])
+
+@pytest.mark.parametrize("algo,env_name,extra", DETERMINISM)
 def test_same_seed_same_actions_and_losses_for_2000_steps(algo, env_name, extra, tmp_path) -> None:
     runs = []
     for i in range(2):
@@ -156,7 +167,7 @@ def test_same_seed_same_actions_and_losses_for_2000_steps(algo, env_name, extra,
         logger.close()
         runs.append(rec)
     a, b = runs
-    assert len(a.actions) == 1500 and len(a.losses) == 1501
+    assert len(a.actions) == 1500 and len(a.losses) == len(b.losses) > 0
     assert all(torch.equal(x, y) for x, y in zip(a.actions, b.actions, strict=True))
     for la, lb in zip(a.losses, b.losses, strict=True):
         assert la.keys() == lb.keys() and all(torch.equal(la[k], lb[k]) for k in la)

@@ -13,6 +13,7 @@ import torch
 
 from drlzoo.agents.common import Agent
 from drlzoo.agents.ddpg import DDPG, DDPGConfig
+from drlzoo.agents.dqn import DQN, DQNConfig
 from drlzoo.agents.sac import SAC, SACConfig
 from drlzoo.agents.td3 import TD3, TD3Config
 from drlzoo.errors import ConfigError
@@ -29,11 +30,18 @@ ALGOS: dict[str, AlgoSpec] = {
     "ddpg": AlgoSpec(DDPGConfig, DDPG, (gym.spaces.Box,)),
     "td3": AlgoSpec(TD3Config, TD3, (gym.spaces.Box,)),
     "sac": AlgoSpec(SACConfig, SAC, (gym.spaces.Box,)),
+    # One agent, four presets (configs/algo/*.yaml); every switch composes with every other.
+    "dqn": AlgoSpec(DQNConfig, DQN, (gym.spaces.Discrete,)),
+    "double_dqn": AlgoSpec(DQNConfig, DQN, (gym.spaces.Discrete,)),
+    "dueling_dqn": AlgoSpec(DQNConfig, DQN, (gym.spaces.Discrete,)),
+    "per_dqn": AlgoSpec(DQNConfig, DQN, (gym.spaces.Discrete,)),
 }
 
 
 def _kind(space: type[gym.Space]) -> str:
-    return "continuous (Box)" if space is gym.spaces.Box else f"{space.__name__}"
+    return {gym.spaces.Box: "continuous (Box)", gym.spaces.Discrete: "discrete (Discrete)"}.get(
+        space, space.__name__
+    )
 
 
 def check_spaces(name: str, obs_space: gym.Space, action_space: gym.Space, env_id: str) -> None:

@@ -36,6 +36,11 @@ class Agent(Protocol):
         """Called by the loop at the start of every training episode (e.g. OU noise)."""
         ...
 
+    def set_progress(self, fraction: float) -> None:
+        """Called by the loop every env step with ``step / total_steps`` (schedules such as
+        DQN's epsilon are functions of it, so they resume with the step counter)."""
+        ...
+
     def state_dict(self) -> dict[str, Any]: ...
 
     def load_state_dict(self, state: dict[str, Any]) -> None: ...
@@ -53,6 +58,13 @@ class OffPolicyConfig(AlgoConfig):
     train_freq: int = MISSING  # env steps between training phases
     gradient_steps: int = MISSING  # gradient steps per training phase
     hidden_sizes: list[int] = field(default_factory=lambda: [256, 256])
+    # n-step returns (1 = the one-step target of the papers of DDPG, TD3 and SAC).
+    n_step: int = 1
+    # Prioritized replay (Schaul et al. 2016), a sampler any replay-based agent can use.
+    prioritized: bool = False
+    per_alpha: float = 0.6  # priority exponent (the paper's proportional variant: 0.6)
+    per_beta0: float = 0.4  # initial importance-sampling exponent, annealed to 1 (paper: 0.4)
+    per_eps: float = 1e-6  # added to |TD error| so no transition has zero priority
 
 
 def box_dims(obs_space: gym.Space, action_space: gym.Space) -> tuple[int, int]:
@@ -62,9 +74,11 @@ def box_dims(obs_space: gym.Space, action_space: gym.Space) -> tuple[int, int]:
     return math.prod(obs_space.shape), int(action_space.shape[0])
 
 
-def adam(params: Iterable[Tensor], lr: float, weight_decay: float = 0.0) -> torch.optim.Adam:
+def adam(
+    params: Iterable[Tensor], lr: float, weight_decay: float = 0.0, eps: float = 1e-8
+) -> torch.optim.Adam:
     """Adam with the fused kernel: one call updates every tensor (measurably faster on CPU)."""
-    return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, fused=True)
+    return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, eps=eps, fused=True)
 
 
 @contextlib.contextmanager
@@ -89,10 +103,13 @@ def optimize(optimizer: torch.optim.Optimizer, loss: Tensor) -> None:
     optimizer.step()
 
 
-def bellman_target(reward: Tensor, terminated: Tensor, gamma: float, next_value: Tensor) -> Tensor:
-    """``y = r + gamma * (1 - terminated) * V(s')``: bootstrap unless the episode terminated
-    (a truncated episode still bootstraps, DESIGN.md principle 5)."""
-    return reward + gamma * (1.0 - terminated) * next_value
+def bellman_target(
+    reward: Tensor, terminated: Tensor, discount: Tensor | float, next_value: Tensor
+) -> Tensor:
+    """``y = R + gamma^m * (1 - terminated) * V(s')``: bootstrap unless the episode terminated
+    (a truncated episode still bootstraps, DESIGN.md principle 5). ``discount`` is the
+    batch's per-sample ``gamma^m`` (``gamma`` itself for one-step transitions)."""
+    return reward + discount * (1.0 - terminated) * next_value
 
 
 def weighted_td_loss(q: Tensor, target: Tensor, weights: Tensor) -> tuple[Tensor, Tensor]:

@@ -80,6 +80,9 @@ class DDPG:
     def reset(self) -> None:
         self.ou_state.zero_()
 
+    def set_progress(self, fraction: float) -> None:
+        """No schedules: every coefficient is constant (or learned, like SAC's alpha)."""
+
     @torch.no_grad()
     def act(self, obs: Tensor, deterministic: bool = False) -> Tensor:
         action = self.actor(obs)
@@ -96,7 +99,7 @@ class DDPG:
     def critic_loss(self, batch: Batch) -> tuple[Tensor, Tensor, Tensor]:
         with torch.no_grad():
             next_q = self.critic_target.q1(batch.next_obs, self.actor_target(batch.next_obs))
-            y = bellman_target(batch.reward, batch.terminated, self.cfg.gamma, next_q)
+            y = bellman_target(batch.reward, batch.terminated, batch.discount, next_q)
         q = self.critic(batch.obs, batch.action)
         loss, td = weighted_td_loss(q, y, batch.weights)
         return loss, td, q
@@ -105,7 +108,8 @@ class DDPG:
         return deterministic_actor_loss(self.critic, self.actor, batch.obs)
 
     def update(self, batch: Batch) -> dict[str, Tensor]:
-        critic_loss, _, q = self.critic_loss(batch)
+        # The per-sample TD errors go back to the sampler (prioritized replay).
+        critic_loss, batch.td_errors, q = self.critic_loss(batch)
         optimize(self.critic_opt, critic_loss)
 
         actor_loss = self.actor_loss(batch)

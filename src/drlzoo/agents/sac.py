@@ -77,6 +77,9 @@ class SAC:
     def reset(self) -> None:
         """The policy's own sampling noise is independent per step: nothing to reset."""
 
+    def set_progress(self, fraction: float) -> None:
+        """No schedules: every coefficient is constant (or learned, like SAC's alpha)."""
+
     @torch.no_grad()
     def act(self, obs: Tensor, deterministic: bool = False) -> Tensor:
         action, _ = self.actor(obs, deterministic=deterministic, generator=self.generator)
@@ -88,7 +91,7 @@ class SAC:
             next_q = self.critic_target(batch.next_obs, next_action).min(dim=0).values
             # The soft value: Q minus alpha times the log-probability (entropy bonus).
             y = bellman_target(
-                batch.reward, batch.terminated, self.cfg.gamma, next_q - alpha * next_logp
+                batch.reward, batch.terminated, batch.discount, next_q - alpha * next_logp
             )
         q = self.critic(batch.obs, batch.action)
         loss, td = weighted_td_loss(q, y, batch.weights)
@@ -105,7 +108,8 @@ class SAC:
 
     def update(self, batch: Batch) -> dict[str, Tensor]:
         alpha = self.log_alpha.detach().exp()
-        critic_loss, _, q = self.critic_loss(batch, alpha)
+        # The per-sample TD errors go back to the sampler (prioritized replay).
+        critic_loss, batch.td_errors, q = self.critic_loss(batch, alpha)
         optimize(self.critic_opt, critic_loss)
 
         actor_loss, logp = self.actor_loss(batch, alpha)

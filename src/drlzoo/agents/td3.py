@@ -81,6 +81,9 @@ class TD3:
     def reset(self) -> None:
         """Gaussian exploration noise has no state."""
 
+    def set_progress(self, fraction: float) -> None:
+        """No schedules: every coefficient is constant (or learned, like SAC's alpha)."""
+
     @torch.no_grad()
     def act(self, obs: Tensor, deterministic: bool = False) -> Tensor:
         action = self.actor(obs)
@@ -96,7 +99,7 @@ class TD3:
             )
             # Clipped double Q: the minimum of the twin targets curbs overestimation.
             next_q = self.critic_target(batch.next_obs, next_action).min(dim=0).values
-            y = bellman_target(batch.reward, batch.terminated, cfg.gamma, next_q)
+            y = bellman_target(batch.reward, batch.terminated, batch.discount, next_q)
         q = self.critic(batch.obs, batch.action)
         loss, td = weighted_td_loss(q, y, batch.weights)
         return loss, td, q
@@ -105,7 +108,8 @@ class TD3:
         return deterministic_actor_loss(self.critic, self.actor, batch.obs)
 
     def update(self, batch: Batch) -> dict[str, Tensor]:
-        critic_loss, _, q = self.critic_loss(batch)
+        # The per-sample TD errors go back to the sampler (prioritized replay).
+        critic_loss, batch.td_errors, q = self.critic_loss(batch)
         optimize(self.critic_opt, critic_loss)
         self.updates += 1
         metrics = {"critic": critic_loss.detach(), "q_mean": q.detach().mean()}

@@ -1,9 +1,12 @@
 """Replay buffer: preallocated tensor storage plus a pluggable sampler.
 
 Every sampled batch carries ``weights`` (ones for uniform sampling) and ``indices`` so that a
-prioritized sampler can plug in without changing any loss (DESIGN.md principle 4).
-``terminated`` is stored; truncation is not, because a truncated transition bootstraps like a
-non-terminal one: the loop stores the true final observation as ``next_obs``.
+prioritized sampler plugs in without changing any loss (DESIGN.md principle 4); an agent
+that computes per-sample TD errors puts them in ``batch.td_errors`` and the loop hands them
+to the sampler. ``terminated`` is stored; truncation is not, because a truncated transition
+bootstraps like a non-terminal one: the loop passes the true final observation as
+``next_obs``. Transitions go through an n-step accumulator (``buffers/nstep.py``; one step by
+default), so each stored transition carries its own bootstrap factor ``discount = gamma^m``.
 """
 
 from __future__ import annotations
@@ -15,22 +18,47 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from drlzoo.buffers.nstep import NStepAccumulator, NStepTransition
+
 
 @dataclass
 class Batch:
     obs: Tensor
     action: Tensor
-    reward: Tensor
-    next_obs: Tensor
+    reward: Tensor  # R_t: the (n-step) discounted reward sum
+    next_obs: Tensor  # s_{t+m}
     terminated: Tensor  # float 0/1: 1 means no bootstrap from next_obs
+    discount: Tensor  # gamma^m: the factor of the bootstrapped value
     weights: Tensor  # importance weights, ones for uniform sampling
     indices: Tensor  # storage indices, for priority updates
+    td_errors: Tensor | None = None  # set by the agent's update: |TD error| per sample
 
 
 class Sampler(Protocol):
-    def sample(self, size: int, batch_size: int) -> tuple[Tensor, Tensor]: ...
+    """Chooses which stored transitions a batch holds, and how they are weighted."""
+
+    def sample(self, size: int, batch_size: int) -> tuple[Tensor, Tensor]:
+        """``(indices, importance weights)`` of a batch drawn from slots ``[0, size)``."""
+        ...
+
+    def on_add(self, index: int) -> None:
+        """Slot ``index`` now holds a new transition."""
+        ...
+
+    def on_remove(self, index: int) -> None:
+        """Slot ``index`` holds no sampleable transition until its next ``on_add`` (the
+        Atari frame store uses this for slots whose frames were overwritten). A sampler
+        without per-slot state may still draw it: the buffer then rejects and redraws."""
+        ...
+
     def update_priorities(self, indices: Tensor, td_errors: Tensor) -> None: ...
+
+    def set_progress(self, fraction: float) -> None:
+        """Training progress in [0, 1] (prioritized replay anneals its beta with it)."""
+        ...
+
     def state_dict(self) -> dict[str, Any]: ...
+
     def load_state_dict(self, state: dict[str, Any]) -> None: ...
 
 
@@ -49,8 +77,17 @@ class UniformSampler:
             self._ones = torch.ones(batch_size, device=self.device)
         return idx, self._ones
 
+    def on_add(self, index: int) -> None:
+        """Uniform sampling keeps no per-slot state."""
+
+    def on_remove(self, index: int) -> None:
+        """Uniform sampling keeps no per-slot state."""
+
     def update_priorities(self, indices: Tensor, td_errors: Tensor) -> None:
         """Uniform sampling has no priorities."""
+
+    def set_progress(self, fraction: float) -> None:
+        """Nothing to anneal."""
 
     def state_dict(self) -> dict[str, Any]:
         return {"generator": self.generator.get_state()}
@@ -59,11 +96,11 @@ class UniformSampler:
         self.generator.set_state(state["generator"])
 
 
-_FIELDS = ("obs", "action", "reward", "next_obs", "terminated")
+_FIELDS = ("obs", "action", "reward", "next_obs", "terminated", "discount")
 
 
 class ReplayBuffer:
-    """Ring buffer of transitions in preallocated tensors on ``device``."""
+    """Ring buffer of (n-step) transitions in preallocated tensors on ``device``."""
 
     def __init__(
         self,
@@ -75,6 +112,8 @@ class ReplayBuffer:
         obs_dtype: torch.dtype = torch.float32,
         action_dtype: torch.dtype = torch.float32,
         sampler: Sampler | None = None,
+        n_step: int = 1,
+        gamma: float = 0.99,
     ) -> None:
         if capacity <= 0:
             raise ValueError(f"buffer capacity must be positive, got {capacity}")
@@ -85,7 +124,9 @@ class ReplayBuffer:
         self.action = torch.empty((capacity, *action_shape), dtype=action_dtype, device=self.device)
         self.reward = torch.empty(capacity, dtype=torch.float32, device=self.device)
         self.terminated = torch.empty(capacity, dtype=torch.float32, device=self.device)
+        self.discount = torch.empty(capacity, dtype=torch.float32, device=self.device)
         self.sampler: Sampler = sampler or UniformSampler(seed, self.device)
+        self.nstep = NStepAccumulator(n_step, gamma)
         self.pos = 0  # next slot to write
         self.size = 0
 
@@ -99,14 +140,31 @@ class ReplayBuffer:
         reward: float,
         next_obs: np.ndarray | Tensor,
         terminated: bool,
+        truncated: bool = False,
     ) -> None:
-        """Store one transition; ``next_obs`` is the true next observation, also on truncation."""
+        """One env step; ``next_obs`` is the true next observation, also on truncation.
+        With n-step returns the transition is stored once its window is complete."""
+        if self.nstep.n > 1:  # held for up to n steps: do not alias the env's arrays
+            obs, next_obs = np.array(obs, copy=True), np.array(next_obs, copy=True)
+        for t in self.nstep.push((obs, action), reward, next_obs, terminated, truncated):
+            self._write(t)
+
+    def end_episode(self) -> None:
+        """The loop cut the episode without termination: store the pending n-step
+        transitions, bootstrapping from the last observation."""
+        for t in self.nstep.flush():
+            self._write(t)
+
+    def _write(self, t: NStepTransition) -> None:
         i = self.pos
+        obs, action = t.start
         self.obs[i] = torch.as_tensor(obs)
         self.action[i] = torch.as_tensor(action)
-        self.reward[i] = float(reward)
-        self.next_obs[i] = torch.as_tensor(next_obs)
-        self.terminated[i] = float(terminated)
+        self.reward[i] = t.reward
+        self.next_obs[i] = torch.as_tensor(t.end)
+        self.terminated[i] = float(t.terminated)
+        self.discount[i] = t.discount
+        self.sampler.on_add(i)
         self.pos = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
@@ -120,6 +178,7 @@ class ReplayBuffer:
             reward=self.reward[idx],
             next_obs=self.next_obs[idx],
             terminated=self.terminated[idx],
+            discount=self.discount[idx],
             weights=weights,
             indices=idx,
         )
@@ -127,8 +186,14 @@ class ReplayBuffer:
     def update_priorities(self, indices: Tensor, td_errors: Tensor) -> None:
         self.sampler.update_priorities(indices, td_errors)
 
+    def set_progress(self, fraction: float) -> None:
+        self.sampler.set_progress(fraction)
+
     def state_dict(self) -> dict[str, Any]:
-        """Only the filled part of storage is saved, so checkpoints grow with the buffer."""
+        """Only the filled part of storage is saved, so checkpoints grow with the buffer.
+        The n-step window is empty here: the loop flushes it at every checkpoint."""
+        if len(self.nstep):
+            raise RuntimeError("flush the n-step window (end_episode) before saving")
         n = self.size
         state: dict[str, Any] = {f: getattr(self, f)[:n].cpu().clone() for f in _FIELDS}
         state.update(

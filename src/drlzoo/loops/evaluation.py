@@ -10,8 +10,10 @@ from drlzoo.agents import Agent
 
 
 def obs_tensor(obs: np.ndarray, device: torch.device) -> torch.Tensor:
-    """One observation as a float32 batch of one."""
-    return torch.as_tensor(obs, dtype=torch.float32, device=device).unsqueeze(0)
+    """One observation as a batch of one: float32, or uint8 frames as they are (the CNN
+    scales them; a float copy would be 4x the bytes for nothing)."""
+    t = torch.as_tensor(obs, device=device)
+    return (t if t.dtype == torch.uint8 else t.float()).unsqueeze(0)
 
 
 def run_episodes(

@@ -128,6 +128,7 @@ class OffPolicyLoop:
         self.state.wall_time = self._wall_base + time.perf_counter() - self._t_start
 
     def checkpoint(self) -> None:
+        self.buffer.end_episode()  # the n-step window ends with the cut below
         if self.checkpoint_fn is not None:
             self.checkpoint_fn()
         self.last_checkpoint_step = self.state.step
@@ -162,6 +163,9 @@ class OffPolicyLoop:
         t_log, step_log = time.perf_counter(), s.step
 
         while s.step < cfg.total_steps:
+            progress = s.step / cfg.total_steps
+            agent.set_progress(progress)
+            buffer.set_progress(progress)
             if self._episode_over:
                 # Only the very first reset is seeded; later ones (also after a resume)
                 # continue the env's RNG, which checkpoints carry.
@@ -178,7 +182,7 @@ class OffPolicyLoop:
 
             # 2. store: next_obs is the true next observation even when the episode was
             # truncated, so a time-limit cut still bootstraps from it.
-            buffer.add(obs, action, float(reward), next_obs, bool(terminated))
+            buffer.add(obs, action, float(reward), next_obs, bool(terminated), bool(truncated))
             ep_return += float(reward)
             ep_length += 1
             obs = next_obs
@@ -198,7 +202,10 @@ class OffPolicyLoop:
                 and len(buffer) >= algo.batch_size
             ):
                 for _ in range(algo.gradient_steps):
-                    update_metrics = agent.update(buffer.sample(algo.batch_size))
+                    batch = buffer.sample(algo.batch_size)
+                    update_metrics = agent.update(batch)
+                    if batch.td_errors is not None:  # prioritized replay learns from them
+                        buffer.update_priorities(batch.indices, batch.td_errors)
                     s.updates += 1
                     check_finite(update_metrics, s.step, s.updates)
                     metrics.add(update_metrics)

@@ -1,7 +1,15 @@
 """Small network heads shared by the agents."""
 
 from drlzoo.nets.actors import DeterministicActor, SquashedGaussianActor
-from drlzoo.nets.critics import QEnsemble
+from drlzoo.nets.critics import DiscreteQNetwork, QEnsemble, dueling_aggregate, mlp_torso
 from drlzoo.nets.mlp import mlp
 
-__all__ = ["DeterministicActor", "QEnsemble", "SquashedGaussianActor", "mlp"]
+__all__ = [
+    "DeterministicActor",
+    "DiscreteQNetwork",
+    "QEnsemble",
+    "SquashedGaussianActor",
+    "dueling_aggregate",
+    "mlp",
+    "mlp_torso",
+]

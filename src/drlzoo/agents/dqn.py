@@ -1,0 +1,178 @@
+"""The DQN family over one agent, each improvement a switch.
+
+- DQN: Mnih et al. 2015, "Human-level control through deep reinforcement learning", Nature.
+- ``double``: van Hasselt, Guez & Silver 2016, "Deep Reinforcement Learning with Double
+  Q-learning": the online network selects the next action, the target network values it.
+- ``dueling``: Wang et al. 2016, "Dueling Network Architectures for Deep RL", eq. 9
+  (``nets/critics.py: dueling_aggregate``).
+- ``prioritized``: Schaul et al. 2016, "Prioritized Experience Replay" — a sampler
+  (``buffers/prioritized.py``); the loss below is already importance weighted.
+- ``n_step``: n-step returns, accumulated at insertion time (``buffers/nstep.py``).
+
+Target, with the batch's per-sample ``gamma^m`` (``gamma`` for one-step transitions):
+
+    a* = argmax_a Q_target(s', a)      (DQN)       a* = argmax_a Q(s', a)   (Double DQN)
+    y  = R + gamma^m * (1 - terminated) * Q_target(s', a*)
+
+Loss, importance weighted (``w = 1`` without prioritized replay):
+
+    L = mean_b  w_b * huber(Q(s_b, a_b) - y_b)
+
+(Huber: the Nature paper's clipping of the error term to [-1, 1]), gradients clipped to
+``max_grad_norm``, and the target network copied (``tau = 1``) or Polyak-averaged every
+``target_update_interval`` gradient steps. Exploration: epsilon-greedy, epsilon linear from
+``exploration_initial_eps`` to ``exploration_final_eps`` over the first
+``exploration_fraction`` of training.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import torch
+import torch.nn.functional as F
+from omegaconf import MISSING
+from torch import Tensor, nn
+
+from drlzoo.agents.common import (
+    OffPolicyConfig,
+    adam,
+    bellman_target,
+    load_parts,
+    make_generator,
+    save_parts,
+)
+from drlzoo.buffers import Batch
+from drlzoo.nets import DiscreteQNetwork, mlp_torso
+from drlzoo.targets import hard_update_, make_target, soft_update_
+
+
+@dataclass
+class DQNConfig(OffPolicyConfig):
+    lr: float = MISSING
+    double: bool = False  # Double DQN target
+    dueling: bool = False  # dueling value/advantage head
+    target_update_interval: int = MISSING  # gradient steps between target updates
+    exploration_fraction: float = MISSING  # share of total_steps over which epsilon decays
+    exploration_initial_eps: float = 1.0
+    exploration_final_eps: float = MISSING
+    max_grad_norm: float = 10.0
+    huber: bool = True  # Huber loss; false: squared error
+    adam_eps: float = 1e-8
+
+
+def linear_epsilon(progress: float, fraction: float, start: float, end: float) -> float:
+    """Epsilon after ``progress`` (in [0, 1]) of training: linear, then flat at ``end``."""
+    if fraction <= 0:
+        return end
+    return start + (end - start) * min(progress / fraction, 1.0)
+
+
+def q_network(obs_space: gym.Space, n_actions: int, cfg: DQNConfig) -> DiscreteQNetwork:
+    """The Nature CNN for uint8 frame stacks, an MLP for vector observations."""
+    assert obs_space.shape is not None
+    if len(obs_space.shape) == 3:
+        from drlzoo.nets.cnn import cnn_torso
+
+        torso, features = cnn_torso(obs_space.shape[0])
+    else:
+        torso, features = mlp_torso(math.prod(obs_space.shape), cfg.hidden_sizes)
+    return DiscreteQNetwork(torso, features, n_actions, cfg.dueling)
+
+
+class DQN:
+    """One class for DQN, Double, Dueling, prioritized and n-step DQN (see the docstring)."""
+
+    PARTS = ("q", "q_target", "optimizer")
+
+    def __init__(
+        self, cfg: DQNConfig, obs_space: gym.Space, action_space: gym.Space,
+        device: torch.device, seed: int,
+    ) -> None:
+        assert isinstance(action_space, gym.spaces.Discrete)
+        self.cfg, self.device = cfg, device
+        self.n_actions = int(action_space.n)
+        self.q = q_network(obs_space, self.n_actions, cfg).to(device)
+        self.q_target = make_target(self.q)
+        self.optimizer = adam(self.q.parameters(), cfg.lr, eps=cfg.adam_eps)
+        self.generator = make_generator(seed, device)
+        self.updates = 0
+        self.epsilon = cfg.exploration_initial_eps
+
+    def reset(self) -> None:
+        """Epsilon-greedy keeps no per-episode state."""
+
+    def set_progress(self, fraction: float) -> None:
+        """Epsilon follows the restored step counter, so a resumed run continues it."""
+        c = self.cfg
+        self.epsilon = linear_epsilon(
+            fraction, c.exploration_fraction, c.exploration_initial_eps, c.exploration_final_eps
+        )
+
+    @torch.no_grad()
+    def act(self, obs: Tensor, deterministic: bool = False) -> Tensor:
+        greedy = self.q(obs).argmax(dim=-1)
+        if deterministic:
+            return greedy
+        b = greedy.shape[0]
+        explore = torch.rand(b, generator=self.generator, device=self.device) < self.epsilon
+        random = torch.randint(self.n_actions, (b,), generator=self.generator,
+                               device=self.device)
+        return torch.where(explore, random, greedy)
+
+    def td_target(self, batch: Batch) -> Tensor:
+        with torch.no_grad():
+            next_q = self.q_target(batch.next_obs)
+            # Double DQN decouples selection (online net) from evaluation (target net),
+            # which removes the max operator's upward bias.
+            selector = self.q(batch.next_obs) if self.cfg.double else next_q
+            next_action = selector.argmax(dim=-1, keepdim=True)
+            next_value = next_q.gather(1, next_action).squeeze(1)
+            return bellman_target(batch.reward, batch.terminated, batch.discount, next_value)
+
+    def critic_loss(self, batch: Batch) -> tuple[Tensor, Tensor, Tensor]:
+        """Returns ``(loss, |TD error| per sample, Q(s, a))``: the Q-network's TD loss."""
+        y = self.td_target(batch)
+        q = self.q(batch.obs).gather(1, batch.action.long().unsqueeze(1)).squeeze(1)
+        td = q - y
+        per_sample = F.huber_loss(q, y, reduction="none", delta=1.0) if self.cfg.huber else (
+            td.pow(2)
+        )
+        return (batch.weights * per_sample).mean(), td.detach().abs(), q
+
+    def update(self, batch: Batch) -> dict[str, Tensor]:
+        # The per-sample TD errors go back to the sampler (prioritized replay).
+        loss, batch.td_errors, q = self.critic_loss(batch)
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        grad_norm = nn.utils.clip_grad_norm_(self.q.parameters(), self.cfg.max_grad_norm)
+        self.optimizer.step()
+        self.updates += 1
+        if self.updates % self.cfg.target_update_interval == 0:
+            if self.cfg.tau >= 1.0:
+                hard_update_(self.q_target, self.q)
+            else:
+                soft_update_(self.q_target, self.q, self.cfg.tau)
+        return {
+            "critic": loss.detach(),
+            "q_mean": q.detach().mean(),
+            "grad_norm": grad_norm.detach(),
+            "epsilon": torch.tensor(self.epsilon),
+        }
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            **save_parts(self, self.PARTS),
+            "generator": self.generator.get_state(),
+            "updates": self.updates,
+            "epsilon": self.epsilon,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        load_parts(self, state, self.PARTS)
+        self.generator.set_state(state["generator"])
+        self.updates = int(state["updates"])
+        self.epsilon = float(state["epsilon"])
