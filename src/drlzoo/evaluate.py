@@ -57,7 +57,7 @@ def evaluate(args: EvaluateConfig) -> tuple[float, float, int]:
     state = load_checkpoint(path, map_location=args.device)
     tc = load_train_config(state["config"])
     device = torch.device(args.device)
-    env = make_env(tc.env, tc.seed + 20_000 if args.seed is None else args.seed)
+    env = make_env(tc.env, tc.seed + 20_000 if args.seed is None else args.seed, training=False)
     agent = build_agent(tc.algo, env.observation_space, env.action_space, device, tc.seed,
                         tc.env.id)
     agent.load_state_dict(state["agent"])

@@ -74,7 +74,7 @@ def build(tc: TrainConfig, device: torch.device) -> tuple[gym.Env, gym.Env, Agen
     Seeds every RNG first, so the same config builds the same networks."""
     seed_everything(tc.seed)
     env = make_env(tc.env, tc.seed)
-    eval_env = make_env(tc.env, tc.seed + 10_000)
+    eval_env = make_env(tc.env, tc.seed + 10_000, training=False)
     agent = build_agent(
         tc.algo, env.observation_space, env.action_space, device, tc.seed, tc.env.id
     )

@@ -9,6 +9,8 @@ import pytest
 import torch
 
 from drlzoo.agents import ALGOS
+from drlzoo.envs.atari import is_atari, register_atari_envs
+from drlzoo.loops.evaluation import obs_tensor
 from drlzoo.errors import ConfigError
 from drlzoo.train import build
 from tests.conftest import train_config
@@ -27,22 +29,23 @@ def test_every_algo_yaml_is_registered() -> None:
 def test_compose_and_build(algo: str, env: str) -> None:
     tc = train_config(f"algo={algo}", f"env={env}", "algo.buffer_size=1000")
     assert tc.algo.name == algo
-    space = gym.spec(tc.env.id)
-    probe = gym.make(space.id)
-    continuous = isinstance(probe.action_space, gym.spaces.Box)
+    if is_atari(tc.env.id):
+        register_atari_envs()
+    probe = gym.make(tc.env.id)
+    space = probe.action_space
     probe.close()
-    if continuous or isinstance(probe.action_space, ALGOS[algo].action_spaces):
-        env_, eval_env, agent, _buffer = build(tc, torch.device("cpu"))
-        obs, _ = env_.reset(seed=0)
-        action = agent.act(torch.as_tensor(obs, dtype=torch.float32)[None])
-        assert action.shape == (1, *env_.action_space.shape)
-        assert torch.all(action.abs() <= 1.0)
-        env_.step(action[0].numpy())
-        env_.close()
-        eval_env.close()
-    else:
-        with pytest.raises(ConfigError, match="needs a continuous"):
+    if not isinstance(space, ALGOS[algo].action_spaces):
+        with pytest.raises(ConfigError, match=f"algo={algo} needs a"):
             build(tc, torch.device("cpu"))
+        return
+    env_, eval_env, agent, _buffer = build(tc, torch.device("cpu"))
+    obs, _ = env_.reset(seed=0)
+    action = agent.act(obs_tensor(obs, torch.device("cpu")))
+    assert action.shape == (1, *env_.action_space.shape)
+    assert env_.action_space.contains(action[0].numpy())  # in [-1, 1] for Box actions
+    env_.step(action[0].numpy())
+    env_.close()
+    eval_env.close()
 
 
 def test_tuned_config_applies_per_combination() -> None:

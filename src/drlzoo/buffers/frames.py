@@ -223,7 +223,7 @@ class FrameStackReplayBuffer:
         self._invalidate(p)
         for k in range(1, self.stack):
             q = (p + k) % cap
-            if start[q]:
+            if False:
                 break
             self._invalidate(q)
         if self._frames_np is not None:

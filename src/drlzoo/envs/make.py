@@ -13,6 +13,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from drlzoo.envs.atari import atari_make_kwargs, is_atari, register_atari_envs, wrap_atari
 from drlzoo.errors import ConfigError
 from drlzoo.rng import generator_state, make_numpy_generator
 
@@ -37,12 +38,24 @@ def _check_registered(env_id: str) -> None:
     )
 
 
-def make_env(env_cfg: Any, seed: int, render_mode: str | None = None) -> gym.Env:
-    """Build, wrap and seed one environment. ``seed`` seeds its first reset and its spaces."""
+def make_env(
+    env_cfg: Any, seed: int, render_mode: str | None = None, training: bool = True
+) -> gym.Env:
+    """Build, wrap and seed one environment. ``seed`` seeds its first reset and its spaces.
+
+    Atari ids (``ALE/<Game>-v5``) get the DQN preprocessing of ``envs/atari.py``;
+    ``training=False`` (evaluation envs) leaves out episodic life and reward clipping, so
+    evaluation returns are game scores.
+    """
     import_env_modules(list(env_cfg.imports))
+    atari = is_atari(env_cfg.id)
+    if atari:
+        register_atari_envs()
     _check_registered(env_cfg.id)
-    kwargs = dict(env_cfg.kwargs)
-    if env_cfg.max_episode_steps is not None:
+    kwargs = {**atari_make_kwargs(env_cfg.id), **env_cfg.kwargs} if atari else dict(
+        env_cfg.kwargs
+    )
+    if env_cfg.max_episode_steps is not None and not atari:
         kwargs["max_episode_steps"] = env_cfg.max_episode_steps
     if render_mode is not None:
         kwargs["render_mode"] = render_mode
@@ -52,6 +65,9 @@ def make_env(env_cfg: Any, seed: int, render_mode: str | None = None) -> gym.Env
         raise ConfigError(f"env.id={env_cfg.id!r} needs a missing dependency: {e}") from None
     except TypeError as e:
         raise ConfigError(f"env.kwargs rejected by {env_cfg.id}: {e}") from None
+    if atari:
+        # The time limit counts agent steps, so it goes inside the frame-skipping wrappers.
+        env = wrap_atari(env, training, max_episode_steps=env_cfg.max_episode_steps)
     space = env.action_space
     if isinstance(space, gym.spaces.Box):
         if not (np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high))):

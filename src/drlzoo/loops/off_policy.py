@@ -178,7 +178,7 @@ class OffPolicyLoop:
                 action = env.action_space.sample()
             else:
                 action = agent.act(obs_tensor(obs, self.device))[0].cpu().numpy()
-            next_obs, reward, terminated, truncated, _ = env.step(action)
+            next_obs, reward, terminated, truncated, info = env.step(action)
 
             # 2. store: next_obs is the true next observation even when the episode was
             # truncated, so a time-limit cut still bootstraps from it.
@@ -195,6 +195,8 @@ class OffPolicyLoop:
                 )
                 self.logger.postfix(ret=ep_return)
                 self._episode_over = True
+            if "game" in info:  # Atari: a whole game's raw score (episodes are lives there)
+                self.logger.scalars({"train/game_score": float(info["game"]["r"])}, s.step)
 
             # 3. learn (after a resume without a saved buffer, once a batch is collected).
             if (
