@@ -19,6 +19,7 @@ from typing import Any
 
 import gymnasium as gym
 import hydra
+import numpy as np
 import torch
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
@@ -28,6 +29,7 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 
 from drlzoo.agents import Agent, build_agent
 from drlzoo.buffers import ReplayBuffer
+from drlzoo.buffers.frames import FrameStackReplayBuffer
 from drlzoo.checkpoint import (
     checkpoint_path,
     first_nonfinite,
@@ -96,6 +98,12 @@ def make_buffer(
                                      algo.per_eps, seed=seed, device=device)
     discrete = isinstance(action_space, gym.spaces.Discrete)
     assert discrete or action_space.shape is not None
+    if obs_space.dtype == np.uint8 and len(obs_space.shape) == 3:
+        # Stacked Atari frames: each frame stored once (7 KB per transition, not 56 KB).
+        return FrameStackReplayBuffer(  # type: ignore[return-value]
+            algo.buffer_size, obs_space.shape, device=device, seed=seed, sampler=sampler,
+            n_step=algo.n_step, gamma=algo.gamma,
+        )
     return ReplayBuffer(
         algo.buffer_size, obs_space.shape, () if discrete else tuple(action_space.shape or ()),
         device=device, seed=seed, action_dtype=torch.int64 if discrete else torch.float32,

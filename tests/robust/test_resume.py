@@ -148,3 +148,33 @@ def test_sigusr1_writes_a_checkpoint_and_carries_on(tmp_path: Path) -> None:
     assert proc.returncode == 0, out
     assert json.loads((run_dir / "summary.json").read_text())["status"] == "completed"
     assert load(run_dir)["loop"]["counters"]["step"] == 3000
+
+
+# DQN with every switch: the prioritized sampler's trees and RNG, the n-step window (flushed
+# at each checkpoint) and epsilon (a function of the restored step) must resume exactly too.
+SMALL_DQN = [
+    "algo=dqn", "env=CartPole", "total_steps=3000", "algo.double=true", "algo.dueling=true",
+    "algo.prioritized=true", "algo.n_step=3", "algo.learning_starts=500", "algo.train_freq=4",
+    "algo.gradient_steps=1", "algo.hidden_sizes=[64,64]", "algo.exploration_fraction=0.5",
+    "checkpoint.every=1000", "eval.every=250", "eval.episodes=2", "log.every=250",
+    "threads=1", "log.progress=false",
+]
+
+
+def test_dqn_with_every_switch_resumes_exactly(tmp_path: Path) -> None:
+    reference = tmp_path / "reference"
+    proc = run([*TRAIN, *SMALL_DQN, f"hydra.run.dir={reference}"], cwd=REPO)
+    assert proc.returncode == 0, proc.stderr
+    run_dir = tmp_path / "run"
+    killed = start([*TRAIN, *SMALL_DQN, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    wait_for(killed, lambda line: eval_step(line) == 1750)
+    killed.send_signal(signal.SIGKILL)
+    killed.wait(timeout=30)
+    state = load(run_dir)
+    assert state["loop"]["counters"]["step"] == 1000
+    assert 0.0 < state["agent"]["epsilon"] < 1.0  # mid-schedule
+    again = run([*TRAIN, *SMALL_DQN, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    assert again.returncode == 0, again.stderr
+    assert_same(load(run_dir), load(reference))
+    for tag in ("eval/return_mean", "loss/critic", "loss/epsilon"):
+        assert scalars(run_dir, tag) == scalars(reference, tag), tag

@@ -53,7 +53,6 @@ def stream() -> list[Event]:
     rng = np.random.default_rng(0)
     env.action_space.seed(0)
     obs, info = env.reset(seed=0)
-    lives = info["lives"]
     events: list[Event] = []
     for _ in range(STEPS):
         action = int(env.action_space.sample())
@@ -62,7 +61,7 @@ def stream() -> list[Event]:
         events.append(
             Step(obs, action, float(reward), next_obs, bool(terminated), bool(truncated), life_lost)
         )
-        obs, lives = next_obs, info["lives"]
+        obs = next_obs
         if terminated or truncated:
             obs, info = env.reset()
             continue
@@ -194,7 +193,7 @@ class Tracker:
         """slot -> the transition it must hold, for every transition that must be valid."""
         out: dict[int, dict[str, Any]] = {}
         for t in sorted(self.steps):
-            start, end, term = self.seg_bounds[self.segment[t]]
+            _, end, term = self.seg_bounds[self.segment[t]]
             last = end if end is not None else self.t
             m = min(self.n, last - t + 1)
             if end is None and m < self.n:
@@ -291,6 +290,21 @@ def test_sampler_sees_exactly_the_valid_slots(stream: list[Event]) -> None:
     check_buffer(buf, tracker)
 
 
+def test_prioritized_sampler_never_draws_invalid_slots(stream: list[Event]) -> None:
+    from drlzoo.buffers.prioritized import PrioritizedSampler
+
+    sampler = PrioritizedSampler(300, seed=0)
+    buf = FrameStackReplayBuffer(300, n_step=3, gamma=GAMMA, sampler=sampler)
+    steps = [e for e in stream if isinstance(e, Step)]
+    for i, s in enumerate(steps):
+        buf.add(s.obs, s.action, s.reward, s.next_obs, s.terminated, s.truncated)
+        if i % 50 == 49:
+            assert sampler.count == len(buf)
+            batch = buf.sample(64)
+            assert bool(buf.valid[batch.indices].all())
+            buf.update_priorities(batch.indices, torch.rand(64) * 3)
+
+
 def test_state_dict_round_trip(stream: list[Event]) -> None:
     steps = [e for e in stream if isinstance(e, Step)]
     a = FrameStackReplayBuffer(2000, n_step=3, gamma=GAMMA, seed=3)
@@ -323,6 +337,34 @@ def test_state_dict_round_trip(stream: list[Event]) -> None:
     assert torch.equal(x.indices, y.indices) and torch.equal(x.next_obs, y.next_obs)
     with pytest.raises(ValueError, match="n_step"):
         FrameStackReplayBuffer(2000, n_step=1, gamma=GAMMA).load_state_dict(state)
+
+
+def test_separate_device_copies_stay_in_sync(stream: list[Event]) -> None:
+    """On an accelerator the sampling tensors are copies of the host bookkeeping, synced per
+    batch. Simulate that on the CPU and compare with the shared-memory buffer."""
+    steps = [e for e in stream if isinstance(e, Step)]
+    a = FrameStackReplayBuffer(300, n_step=3, gamma=GAMMA, seed=5)
+    b = FrameStackReplayBuffer(300, n_step=3, gamma=GAMMA, seed=5)
+    b._shared, b._frames_np = False, None
+    b._dev = {name: t.clone() for name, t in b._dev.items()}
+    assert b.nbytes_per_transition() > a.nbytes_per_transition()
+    for i, s in enumerate(steps[:1500]):
+        for buf in (a, b):
+            buf.add(s.obs, s.action, s.reward, s.next_obs, s.terminated, s.truncated)
+        if i % 100 == 99:
+            x, y = a.sample(32), b.sample(32)
+            for name in ("indices", "obs", "next_obs", "action", "reward", "terminated"):
+                assert torch.equal(getattr(x, name), getattr(y, name)), (i, name)
+    a.end_episode()
+    b.end_episode()
+    assert torch.equal(a.valid, b.valid)
+    c = FrameStackReplayBuffer(300, n_step=3, gamma=GAMMA)
+    c._shared, c._frames_np = False, None
+    c._dev = {name: t.clone() for name, t in c._dev.items()}
+    c.load_state_dict(b.state_dict())
+    x, y = a.sample(64), c.sample(64)
+    assert torch.equal(x.indices, y.indices) and torch.equal(x.obs, y.obs)
+    assert torch.equal(x.discount, y.discount)
 
 
 def test_memory_per_transition_and_bad_input() -> None:

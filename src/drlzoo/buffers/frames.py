@@ -62,10 +62,12 @@ class FrameStackReplayBuffer:
     stored once as uint8 (see the module docstring). Same interface as ``ReplayBuffer``.
 
     ``add`` must be called once per env step, in time order, with the env's stacked
-    observations. An episode starts at the first ``add``, after an ``add`` with
-    ``terminated`` or ``truncated``, and after ``end_episode()``; and also whenever ``obs`` is
-    not the previous ``next_obs`` (then a pending n-step window is flushed as after
-    ``end_episode()``, so a loop that forgets ``truncated`` still stores correct transitions).
+    observations. An n-step window ends at an ``add`` with ``terminated`` or ``truncated``,
+    at ``end_episode()``, and at a jump in the stream: when ``obs`` is not the previous
+    ``next_obs``, the pending window is flushed as by ``end_episode()`` (so a loop that
+    forgets ``truncated`` still stores correct transitions). A new run of frames (an
+    ``episode_start`` slot, where stacks are padded) begins at every such jump, which
+    includes every env reset; after ``end_episode()`` without a reset the frames go on.
     """
 
     # Rounds of rejection before the uniform sampler falls back to drawing among valid slots.
@@ -105,7 +107,10 @@ class FrameStackReplayBuffer:
         self.frames = torch.empty(
             (capacity, *self.obs_shape[1:]), dtype=torch.uint8, device=self.device
         )  # empty: pages are touched only as slots are written, and unwritten slots never read
-        self._frames_np = self.frames.numpy() if self.device.type == "cpu" else None
+        # On the CPU the sampling tensors are the host arrays themselves (shared memory);
+        # on an accelerator they are copies, synced before each batch.
+        self._shared = self.device.type == "cpu"
+        self._frames_np = self.frames.numpy() if self._shared else None
         dtypes = {
             "action": action_dtype,
             "reward": torch.float32,
@@ -119,7 +124,7 @@ class FrameStackReplayBuffer:
         host = {n: torch.zeros(shapes[n], dtype=dtypes[n]) for n in _META}
         self._host: dict[str, np.ndarray] = {n: t.numpy() for n, t in host.items()}
         self._dev: dict[str, Tensor] = (
-            host if self.device.type == "cpu" else {n: t.to(self.device) for n, t in host.items()}
+            host if self._shared else {n: t.to(self.device) for n, t in host.items()}
         )
         self._dirty: list[int] = []  # slots whose host metadata the device copy lacks
         self.sampler: Sampler = sampler or UniformSampler(seed, self.device)
@@ -132,10 +137,6 @@ class FrameStackReplayBuffer:
 
     # -- storage -------------------------------------------------------------------------------
     @property
-    def action(self) -> Tensor:
-        return self._dev["action"]
-
-    @property
     def valid(self) -> Tensor:
         """``(capacity,)`` bool: which slots hold a sampleable transition."""
         self._sync()
@@ -145,7 +146,7 @@ class FrameStackReplayBuffer:
         """Bytes of all preallocated storage (frames, per-slot fields, and their device copies
         if any) divided by ``capacity``."""
         total = self.frames.nbytes + sum(a.nbytes for a in self._host.values())
-        if self.device.type != "cpu":
+        if not self._shared:
             total += sum(t.nbytes for t in self._dev.values())
         return total / self.capacity
 
@@ -204,7 +205,7 @@ class FrameStackReplayBuffer:
         return a
 
     def _mark(self, slot: int) -> None:
-        if self._frames_np is None:
+        if not self._shared:
             self._dirty.append(slot)
 
     def _invalidate(self, slot: int) -> None:
@@ -223,7 +224,7 @@ class FrameStackReplayBuffer:
         self._invalidate(p)
         for k in range(1, self.stack):
             q = (p + k) % cap
-            if False:
+            if start[q]:
                 break
             self._invalidate(q)
         if self._frames_np is not None:
@@ -386,7 +387,7 @@ class FrameStackReplayBuffer:
         for name in _META:
             self._host[name][:n] = state[name].numpy()
             self._host[name][n:] = 0
-            if self.device.type != "cpu":
+            if not self._shared:
                 self._dev[name].copy_(torch.from_numpy(self._host[name]))
         self._dirty.clear()
         self.pos, self.filled = int(state["pos"]), n

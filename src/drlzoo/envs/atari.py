@@ -182,6 +182,11 @@ def wrap_atari(
     score, agent steps, seconds) appears at the end of each *game* in both modes, also when
     training episodes are single lives. Observations: ``Box(0, 255, (frame_stack, screen_size,
     screen_size), uint8)``.
+
+    ``max_episode_steps`` truncates a game after that many agent steps (4 frames each),
+    counting the FIRE step of ``FireReset`` and, in training, the no-op step that continues the
+    game after a lost life: the limit sits inside ``EpisodicLife`` so that a truncation is a
+    real end of the game.
     """
     env = gym.wrappers.AtariPreprocessing(
         env,

@@ -1,0 +1,50 @@
+"""Atari smoke test: 5,000 steps of DQN on Pong through the CLI run, log and checkpoint."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+pytest.importorskip("ale_py", reason="needs the [atari] extra")
+
+
+def test_dqn_on_pong_runs_logs_and_checkpoints(tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    # Small buffer and warm-up so that learning happens within the 5,000 steps.
+    proc = subprocess.run(
+        [sys.executable, "-m", "drlzoo.train", "algo=dqn", "env=Pong", "total_steps=5000",
+         "algo.buffer_size=10000", "algo.learning_starts=1000", "eval.every=0",
+         "eval.episodes=1", "checkpoint.every=2500", "log.every=500", "threads=1",
+         "log.progress=false", f"hydra.run.dir={run_dir}"],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["steps_done"] == 5000
+    assert summary["env"] == "ALE/Pong-v5"
+    # Pong scores lie in [-21, 21]: the evaluation env reports raw game scores (no clipping).
+    assert -21 <= summary["final_eval_return_mean"] <= 21
+
+    acc = EventAccumulator(str(run_dir))
+    acc.Reload()
+    tags = set(acc.Tags()["scalars"])
+    assert {"loss/critic", "loss/q_mean", "loss/epsilon", "train/episode_return",
+            "eval/return_mean", "perf/sps"} <= tags
+    assert [e.step for e in acc.Scalars("loss/critic")] == list(range(1000, 5001, 500))
+    assert "train/game_score" in tags  # whole games' raw scores (training episodes are lives)
+
+    ckpt = torch.load(run_dir / "checkpoints" / "last.pt", weights_only=True)
+    assert ckpt["loop"]["counters"]["step"] == 5000
+    assert ckpt["agent"]["updates"] == (5000 - 1000) // 4 + 1
+    frames = ckpt["buffer"]["frames"]
+    assert frames.dtype == torch.uint8 and frames.shape[1:] == (84, 84)  # one frame per slot
+
+    out = subprocess.run([sys.executable, "-m", "drlzoo.evaluate", f"run={run_dir}",
+                          "episodes=1"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0 and "over 1 deterministic episodes" in out.stdout, out.stderr
