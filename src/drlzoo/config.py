@@ -103,6 +103,10 @@ def validate(cfg: TrainConfig) -> None:
         raise ConfigError(f"checkpoint.every must be >= 0, got {cfg.checkpoint.every}")
     if cfg.log.every <= 0:
         raise ConfigError(f"log.every must be a positive integer, got {cfg.log.every}")
+    if getattr(cfg.algo, "n_step", 1) < 1:
+        raise ConfigError(f"algo.n_step must be a positive integer, got {cfg.algo.n_step}")
+    if getattr(cfg.algo, "buffer_size", 1) <= 0:
+        raise ConfigError(f"algo.buffer_size must be positive, got {cfg.algo.buffer_size}")
     threads = cfg.threads
     if threads != "auto" and not (isinstance(threads, int) and threads > 0):
         raise ConfigError(f"threads must be 'auto' or a positive integer, got {threads!r}")
