@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -10,6 +12,7 @@ import torch
 from drlzoo.agents.dqn import DQN, linear_epsilon
 from drlzoo.buffers import Batch
 from drlzoo.nets import dueling_aggregate
+from drlzoo.train import build
 from tests.conftest import train_config
 
 
@@ -84,3 +87,33 @@ def test_epsilon_schedule() -> None:
     a = agent()
     a.set_progress(1.0)
     assert a.epsilon == pytest.approx(a.cfg.exploration_final_eps)
+
+
+@pytest.mark.parametrize("double,dueling,prioritized,n_step",
+                         list(itertools.product([False, True], [False, True], [False, True],
+                                                [1, 3])))
+def test_every_switch_composes_with_every_other(double, dueling, prioritized, n_step) -> None:
+    """All 16 combinations build, run 300 loop steps with learning, and stay finite."""
+    flags = [f"algo.double={str(double).lower()}", f"algo.dueling={str(dueling).lower()}",
+             f"algo.prioritized={str(prioritized).lower()}", f"algo.n_step={n_step}"]
+    tc = train_config("algo=dqn", "env=CartPole", "algo.hidden_sizes=[16]", "algo.batch_size=8",
+                      "algo.buffer_size=500", "algo.learning_starts=50", "algo.train_freq=1",
+                      "algo.target_update_interval=10", *flags)
+    env, _eval_env, agent, buffer = build(tc, torch.device("cpu"))
+    assert (agent.cfg.double, agent.cfg.dueling, buffer.nstep.n) == (double, dueling, n_step)
+    assert type(buffer.sampler).__name__ == (
+        "PrioritizedSampler" if prioritized else "UniformSampler")
+    obs, _ = env.reset(seed=0)
+    for step in range(300):
+        agent.set_progress(step / 300)
+        action = agent.act(torch.as_tensor(obs)[None])[0].numpy()
+        nxt, r, term, trunc, _ = env.step(action)
+        buffer.add(obs, action, float(r), nxt, term, trunc)
+        obs = env.reset()[0] if term or trunc else nxt
+        if step >= 50:
+            batch = buffer.sample(8)
+            metrics = agent.update(batch)
+            assert batch.td_errors is not None and batch.td_errors.shape == (8,)
+            buffer.update_priorities(batch.indices, batch.td_errors)
+            assert all(torch.isfinite(v) for v in metrics.values())
+    assert agent.updates == 250
