@@ -28,8 +28,10 @@ from omegaconf.errors import OmegaConfBaseException
 from tqdm.contrib.logging import logging_redirect_tqdm
 
 from drlzoo.agents import Agent, build_agent
+from drlzoo.agents.onpolicy_common import OnPolicyConfig
 from drlzoo.buffers import ReplayBuffer
 from drlzoo.buffers.frames import FrameStackReplayBuffer
+from drlzoo.buffers.rollout import RolloutBuffer
 from drlzoo.checkpoint import (
     checkpoint_path,
     first_nonfinite,
@@ -40,9 +42,11 @@ from drlzoo.checkpoint import (
 from drlzoo.config import TrainConfig, load_train_config, register_configs, validate
 from drlzoo.control import RunControl
 from drlzoo.envs import env_state, load_env_state, make_env
+from drlzoo.envs.make import make_vector_env
 from drlzoo.errors import ConfigError, DrlzooError, NonFiniteError, RunFailedError
 from drlzoo.logger import RunLogger, write_json_atomic
 from drlzoo.loops.off_policy import LoopState, OffPolicyLoop
+from drlzoo.loops.on_policy import OnPolicyLoop
 from drlzoo.resume import override_keys, resumed_config
 from drlzoo.rng import global_rng_state, seed_everything, set_global_rng_state
 
@@ -71,17 +75,36 @@ def to_train_config(cfg: DictConfig) -> TrainConfig:
     return tc
 
 
-def build(tc: TrainConfig, device: torch.device) -> tuple[gym.Env, gym.Env, Agent, ReplayBuffer]:
+def build(tc: TrainConfig, device: torch.device) -> tuple[Any, gym.Env, Any, Any]:
     """Training env, evaluation env (its own seed), agent and replay buffer for a config.
     Seeds every RNG first, so the same config builds the same networks."""
     seed_everything(tc.seed)
-    env = make_env(tc.env, tc.seed)
     eval_env = make_env(tc.env, tc.seed + 10_000, training=False)
+    if isinstance(tc.algo, OnPolicyConfig):
+        envs = make_vector_env(tc.env, tc.algo.num_envs, tc.seed, tc.algo.vector)
+        obs_space, action_space = envs.single_observation_space, envs.single_action_space
+        agent = build_agent(tc.algo, obs_space, action_space, device, tc.seed, tc.env.id)
+        return envs, eval_env, agent, make_rollout(tc.algo, obs_space, action_space, device)
+    env = make_env(tc.env, tc.seed)
     agent = build_agent(
         tc.algo, env.observation_space, env.action_space, device, tc.seed, tc.env.id
     )
     buffer = make_buffer(tc.algo, env.observation_space, env.action_space, device, tc.seed)
     return env, eval_env, agent, buffer
+
+
+def make_rollout(
+    algo: Any, obs_space: gym.Space, action_space: gym.Space, device: torch.device
+) -> Any:
+    """The rollout storage of an on-policy config (SAME_STEP autoreset, see make_vector_env)."""
+    assert obs_space.shape is not None
+    discrete = isinstance(action_space, gym.spaces.Discrete)
+    return RolloutBuffer(
+        algo.n_steps, algo.num_envs, obs_space.shape,
+        () if discrete else tuple(action_space.shape or ()), device=device,
+        action_dtype=torch.int64 if discrete else torch.float32,
+        autoreset_mode=gym.vector.AutoresetMode.SAME_STEP,
+    )
 
 
 def make_buffer(
@@ -174,6 +197,7 @@ def train(cfg: DictConfig, run_dir: Path, explicit: set[str] | None = None) -> d
     device = resolve_device(tc.device)
 
     env, eval_env, agent, buffer = build(tc, device)
+    on_policy = isinstance(tc.algo, OnPolicyConfig)
     start_step = 0
     if state is None:
         save_hydra_files(cfg, run_dir)  # only now: every check above has passed
@@ -194,7 +218,9 @@ def train(cfg: DictConfig, run_dir: Path, explicit: set[str] | None = None) -> d
             raise NonFiniteError(f"non-finite parameter {bad} at step {loop.state.step}")
         save_checkpoint(ckpt_path, payload)
 
-    loop = OffPolicyLoop(tc, agent, env, eval_env, buffer, logger, device, checkpoint, control)
+    loop: OffPolicyLoop | OnPolicyLoop = (OnPolicyLoop if on_policy else OffPolicyLoop)(
+        tc, agent, env, eval_env, buffer, logger, device, checkpoint, control
+    )
     if state is not None:
         remove_stale_tmp(ckpt_path)
         _restore(state, agent, buffer, loop, env, eval_env, device)
@@ -202,7 +228,7 @@ def train(cfg: DictConfig, run_dir: Path, explicit: set[str] | None = None) -> d
                  "to %d -> %s", tc.algo.name, tc.env.id, start_step, len(buffer),
                  loop.state.updates, tc.total_steps, run_dir)
     else:
-        if tc.total_steps <= tc.algo.learning_starts:
+        if not on_policy and tc.total_steps <= tc.algo.learning_starts:
             log.warning("total_steps=%d <= algo.learning_starts=%d: the whole run is random "
                         "warm-up and no gradient step will be taken", tc.total_steps,
                         tc.algo.learning_starts)
@@ -268,7 +294,10 @@ def checkpoint_payload(
         "env_id": tc.env.id,
         "config": config,
         "agent": agent.state_dict(),
-        "buffer": buffer.state_dict() if tc.checkpoint.buffer else None,
+        # A rollout is spent at every update: only replay buffers are worth saving.
+        "buffer": buffer.state_dict()
+        if tc.checkpoint.buffer and isinstance(buffer, ReplayBuffer | FrameStackReplayBuffer)
+        else None,
         "loop": loop_state,
         "rng": global_rng_state(),
         "env": {"train": env_state(env), "eval": env_state(eval_env)},
@@ -279,8 +308,8 @@ def _restore(
     state: dict[str, Any],
     agent: Agent,
     buffer: ReplayBuffer,
-    loop: OffPolicyLoop,
-    env: gym.Env,
+    loop: OffPolicyLoop | OnPolicyLoop,
+    env: Any,
     eval_env: gym.Env,
     device: torch.device,
 ) -> None:
@@ -288,7 +317,7 @@ def _restore(
     agent.load_state_dict(state["agent"])
     if state["buffer"] is not None:
         buffer.load_state_dict(state["buffer"])
-    else:
+    elif isinstance(buffer, ReplayBuffer | FrameStackReplayBuffer):
         log.warning("the checkpoint holds no replay buffer (checkpoint.buffer=false): the "
                     "buffer restarts empty and learning waits for %d new transitions",
                     loop.cfg.algo.batch_size)

@@ -10,8 +10,8 @@ import torch
 
 from drlzoo.agents import ALGOS
 from drlzoo.envs.atari import is_atari, register_atari_envs
-from drlzoo.loops.evaluation import obs_tensor
 from drlzoo.errors import ConfigError
+from drlzoo.loops.evaluation import obs_tensor
 from drlzoo.train import build
 from tests.conftest import train_config
 
@@ -27,23 +27,32 @@ def test_every_algo_yaml_is_registered() -> None:
 @pytest.mark.parametrize("env", ENV_NAMES)
 @pytest.mark.parametrize("algo", ALGO_NAMES)
 def test_compose_and_build(algo: str, env: str) -> None:
-    tc = train_config(f"algo={algo}", f"env={env}", "algo.buffer_size=1000")
+    replay = "buffer_size" in ALGOS[algo].config.__dataclass_fields__
+    small = ["algo.buffer_size=1000"] if replay else []
+    tc = train_config(f"algo={algo}", f"env={env}", *small)
     assert tc.algo.name == algo
     if is_atari(tc.env.id):
         register_atari_envs()
     probe = gym.make(tc.env.id)
-    space = probe.action_space
+    space, obs_space = probe.action_space, probe.observation_space
     probe.close()
-    if not isinstance(space, ALGOS[algo].action_spaces):
+    spec = ALGOS[algo]
+    image = is_atari(tc.env.id) or len(obs_space.shape) > 1
+    if not isinstance(space, spec.action_spaces) or (image and not spec.image_obs):
         with pytest.raises(ConfigError, match=f"algo={algo} needs a"):
             build(tc, torch.device("cpu"))
         return
     env_, eval_env, agent, _buffer = build(tc, torch.device("cpu"))
     obs, _ = env_.reset(seed=0)
-    action = agent.act(obs_tensor(obs, torch.device("cpu")))
-    assert action.shape == (1, *env_.action_space.shape)
-    assert env_.action_space.contains(action[0].numpy())  # in [-1, 1] for Box actions
-    env_.step(action[0].numpy())
+    if isinstance(env_, gym.vector.VectorEnv):  # on-policy: a batch of envs
+        action = agent.act(torch.as_tensor(obs).float())
+        assert action.shape == (env_.num_envs, *env_.single_action_space.shape)
+        env_.step(action.numpy().clip(-1, 1) if action.is_floating_point() else action.numpy())
+    else:
+        action = agent.act(obs_tensor(obs, torch.device("cpu")))
+        assert action.shape == (1, *env_.action_space.shape)
+        assert env_.action_space.contains(action[0].numpy())  # in [-1, 1] for Box actions
+        env_.step(action[0].numpy())
     env_.close()
     eval_env.close()
 

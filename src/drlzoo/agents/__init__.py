@@ -11,11 +11,13 @@ from typing import Any
 import gymnasium as gym
 import torch
 
+from drlzoo.agents.a2c import A2C, A2CConfig
 from drlzoo.agents.common import Agent
 from drlzoo.agents.ddpg import DDPG, DDPGConfig
 from drlzoo.agents.dqn import DQN, DQNConfig
 from drlzoo.agents.sac import SAC, SACConfig
 from drlzoo.agents.td3 import TD3, TD3Config
+from drlzoo.agents.trpo import TRPO, TRPOConfig
 from drlzoo.errors import ConfigError
 
 
@@ -24,6 +26,7 @@ class AlgoSpec:
     config: type
     agent: type
     action_spaces: tuple[type[gym.Space], ...]  # the action space types this algorithm handles
+    image_obs: bool = True  # False: flat observations only (no CNN torso yet)
 
 
 ALGOS: dict[str, AlgoSpec] = {
@@ -35,6 +38,9 @@ ALGOS: dict[str, AlgoSpec] = {
     "double_dqn": AlgoSpec(DQNConfig, DQN, (gym.spaces.Discrete,)),
     "dueling_dqn": AlgoSpec(DQNConfig, DQN, (gym.spaces.Discrete,)),
     "per_dqn": AlgoSpec(DQNConfig, DQN, (gym.spaces.Discrete,)),
+    # On-policy actor-critics over vector envs (loops/on_policy.py).
+    "a2c": AlgoSpec(A2CConfig, A2C, (gym.spaces.Discrete, gym.spaces.Box), image_obs=False),
+    "trpo": AlgoSpec(TRPOConfig, TRPO, (gym.spaces.Discrete, gym.spaces.Box), image_obs=False),
 }
 
 
@@ -57,6 +63,13 @@ def check_spaces(name: str, obs_space: gym.Space, action_space: gym.Space, env_i
     if not isinstance(obs_space, gym.spaces.Box) or obs_space.shape is None:
         raise ConfigError(
             f"algo={name} needs a Box observation space, but {env_id} has {obs_space}"
+        )
+    if not spec.image_obs and len(obs_space.shape) > 1:
+        fitting = sorted(n for n, s in ALGOS.items()
+                         if s.image_obs and isinstance(action_space, s.action_spaces))
+        raise ConfigError(
+            f"algo={name} needs a flat (vector) observation space, but {env_id} has "
+            f"{obs_space}. Algorithms for image observations: {', '.join(fitting)}"
         )
 
 

@@ -80,7 +80,41 @@ def make_env(
     return env
 
 
-def env_state(env: gym.Env) -> dict[str, Any]:
+def make_vector_env(env_cfg: Any, num_envs: int, seed: int, vector: str = "sync") -> Any:
+    """``num_envs`` copies of ``make_env`` in a Gymnasium vector env with SAME_STEP autoreset
+    (every step is a real transition; a finished episode's last observation is in
+    ``infos["final_obs"]``). Copy ``i`` is seeded with ``seed + i``. ``vector=async`` runs
+    each copy in its own process."""
+    if vector not in ("sync", "async"):
+        raise ConfigError(f"algo.vector must be sync or async, got {vector!r}")
+    fns = [lambda i=i: make_env(env_cfg, seed + i) for i in range(num_envs)]
+    mode = gym.vector.AutoresetMode.SAME_STEP
+    if vector == "async":
+        return gym.vector.AsyncVectorEnv(fns, autoreset_mode=mode)
+    return gym.vector.SyncVectorEnv(fns, autoreset_mode=mode)
+
+
+def env_state(env: Any) -> Any:
+    """See ``_single_env_state``; a SyncVectorEnv gives one state per copy. An
+    AsyncVectorEnv's copies live in other processes: their RNGs are not saved (a resume
+    then reseeds them), so only sync vector envs resume exactly."""
+    if isinstance(env, gym.vector.SyncVectorEnv):
+        return {"copies": [_single_env_state(e) for e in env.envs]}
+    if isinstance(env, gym.vector.VectorEnv):
+        return {"copies": None}
+    return _single_env_state(env)
+
+
+def load_env_state(env: Any, state: Any) -> None:
+    if isinstance(env, gym.vector.VectorEnv):
+        if isinstance(env, gym.vector.SyncVectorEnv) and state["copies"] is not None:
+            for e, s in zip(env.envs, state["copies"], strict=True):
+                _load_single_env_state(e, s)
+        return
+    _load_single_env_state(env, state)
+
+
+def _single_env_state(env: gym.Env) -> dict[str, Any]:
     """What a resumed run needs to continue an env's randomness: the env's own RNG (initial
     states on reset), its action space's RNG (the random warm-up actions), and the
     ``state_dict()`` of any wrapper that keeps statistics (e.g. observation normalisation).
@@ -100,7 +134,7 @@ def env_state(env: gym.Env) -> dict[str, Any]:
     }
 
 
-def load_env_state(env: gym.Env, state: dict[str, Any]) -> None:
+def _load_single_env_state(env: gym.Env, state: dict[str, Any]) -> None:
     env.unwrapped.np_random = make_numpy_generator(state["np_random"])
     env.action_space.np_random.bit_generator.state = state["action_space"]
     e: Any = env

@@ -26,8 +26,10 @@ def run_episodes(
         obs, _ = env.reset(seed=seed if ep == 0 else None)
         done = False
         while not done:
-            action = agent.act(obs_tensor(obs, device), deterministic=True)[0]
-            obs, reward, terminated, truncated, _ = env.step(action.cpu().numpy())
+            action = agent.act(obs_tensor(obs, device), deterministic=True)[0].cpu().numpy()
+            if isinstance(env.action_space, gym.spaces.Box):  # a Gaussian mean may overshoot
+                action = np.clip(action, env.action_space.low, env.action_space.high)
+            obs, reward, terminated, truncated, _ = env.step(action)
             returns[ep] += float(reward)
             done = terminated or truncated
     return returns

@@ -1,0 +1,94 @@
+"""A2C: the synchronous variant of Mnih et al. 2016, "Asynchronous Methods for Deep
+Reinforcement Learning" (Algorithm S3, advantage actor-critic), as in OpenAI baselines.
+
+``num_envs`` environments step in lockstep for ``n_steps`` steps; advantages are the n-step
+returns minus the value (``gae_lambda = 1``; GAE(lambda) with < 1):
+
+    A_t = sum_{k<n} gamma^k r_{t+k} + gamma^n V(s_{t+n}) - V(s_t)
+
+One loss, one RMSprop step over policy and value networks, gradients clipped:
+
+    L = -mean(A_t log pi(a_t|s_t)) + vf_coef * mean((R_t - V(s_t))^2) - ent_coef * H[pi]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import torch
+import torch.nn.functional as F
+from omegaconf import MISSING
+from torch import Tensor, nn
+
+from drlzoo.agents.common import load_parts, make_generator, save_parts
+from drlzoo.agents.onpolicy_common import OnPolicyConfig, RolloutActor, policy_and_value
+from drlzoo.buffers.rollout import RolloutBatch
+
+
+@dataclass
+class A2CConfig(OnPolicyConfig):
+    lr: float = MISSING
+    ent_coef: float = MISSING  # entropy bonus beta
+    vf_coef: float = MISSING  # weight of the value loss in the single loss
+    max_grad_norm: float = MISSING
+    rms_prop_alpha: float = MISSING  # RMSprop decay
+    rms_prop_eps: float = MISSING
+
+
+def a2c_losses(
+    log_prob: Tensor, entropy: Tensor, value: Tensor, advantages: Tensor, returns: Tensor
+) -> tuple[Tensor, Tensor, Tensor]:
+    """``(policy loss, value loss, mean entropy)`` of one rollout (see the module docstring).
+    The advantages are constants: the policy gradient must not flow into the critic."""
+    policy_loss = -(advantages.detach() * log_prob).mean()
+    value_loss = F.mse_loss(value, returns.detach())
+    return policy_loss, value_loss, entropy.mean()
+
+
+class A2C(RolloutActor):
+    PARTS = ("policy", "value", "optimizer")
+
+    def __init__(
+        self, cfg: A2CConfig, obs_space: gym.Space, action_space: gym.Space,
+        device: torch.device, seed: int,
+    ) -> None:
+        self.cfg, self.device = cfg, device
+        policy, value = policy_and_value(obs_space, action_space, cfg.hidden_sizes)
+        self.policy, self.value = policy.to(device), value.to(device)
+        params = [*self.policy.parameters(), *self.value.parameters()]
+        self.optimizer = torch.optim.RMSprop(
+            params, lr=cfg.lr, alpha=cfg.rms_prop_alpha, eps=cfg.rms_prop_eps
+        )
+        self.generator = make_generator(seed, device)
+
+    def update(self, batch: RolloutBatch) -> dict[str, Tensor]:
+        adv = batch.advantages
+        if self.cfg.normalize_advantage:
+            adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+        dist = self.policy.distribution(batch.obs)
+        policy_loss, value_loss, entropy = a2c_losses(
+            dist.log_prob(batch.actions), dist.entropy(), self.value(batch.obs), adv,
+            batch.returns,
+        )
+        loss = policy_loss + self.cfg.vf_coef * value_loss - self.cfg.ent_coef * entropy
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        grad_norm = nn.utils.clip_grad_norm_(
+            [*self.policy.parameters(), *self.value.parameters()], self.cfg.max_grad_norm
+        )
+        self.optimizer.step()
+        return {
+            "actor": policy_loss.detach(),
+            "critic": value_loss.detach(),
+            "entropy": entropy.detach(),
+            "grad_norm": grad_norm.detach(),
+        }
+
+    def state_dict(self) -> dict[str, Any]:
+        return {**save_parts(self, self.PARTS), "generator": self.generator.get_state()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        load_parts(self, state, self.PARTS)
+        self.generator.set_state(state["generator"])

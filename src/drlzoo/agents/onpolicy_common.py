@@ -1,0 +1,81 @@
+"""Pieces shared by the on-policy actor-critics (A2C, TRPO, later A3C): config keys, the
+policy/value networks for either action space, and acting for rollouts."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import torch
+from omegaconf import MISSING
+from torch import Tensor
+
+from drlzoo.config import AlgoConfig
+from drlzoo.nets.policies import CategoricalPolicy, DiagGaussianPolicy, ValueHead
+
+
+@dataclass
+class OnPolicyConfig(AlgoConfig):
+    """Keys every rollout-based algorithm has, named as in SB3. Values come from the YAMLs."""
+
+    num_envs: int = MISSING  # parallel environments (Gymnasium vector env)
+    n_steps: int = MISSING  # steps per env per rollout
+    gamma: float = MISSING
+    gae_lambda: float = MISSING  # 1.0 = n-step returns (A2C), < 1 = GAE(lambda)
+    hidden_sizes: list[int] = field(default_factory=lambda: [64, 64])
+    vector: str = "sync"  # sync | async (AsyncVectorEnv: one process per env)
+    normalize_obs: bool = False  # running mean/std of observations, frozen in evaluation
+    normalize_reward: bool = False  # scale rewards by the std of the discounted return
+    normalize_advantage: bool = False
+
+
+def policy_and_value(
+    obs_space: gym.Space, action_space: gym.Space, hidden_sizes: list[int]
+) -> tuple[CategoricalPolicy | DiagGaussianPolicy, ValueHead]:
+    """A categorical policy for Discrete actions, a diagonal Gaussian for Box actions, and
+    a separate value network (no shared torso, as in SB3's default MLP policy)."""
+    assert obs_space.shape is not None
+    obs_dim = math.prod(obs_space.shape)
+    policy: CategoricalPolicy | DiagGaussianPolicy
+    if isinstance(action_space, gym.spaces.Discrete):
+        policy = CategoricalPolicy(obs_dim, int(action_space.n), hidden_sizes)
+    else:
+        assert isinstance(action_space, gym.spaces.Box) and action_space.shape is not None
+        policy = DiagGaussianPolicy(obs_dim, int(action_space.shape[0]), hidden_sizes)
+    return policy, ValueHead(obs_dim, hidden_sizes)
+
+
+class RolloutActor:
+    """``act`` for evaluation and ``step`` for rollouts, over a policy and a value net."""
+
+    policy: CategoricalPolicy | DiagGaussianPolicy
+    value: ValueHead
+    generator: torch.Generator
+
+    @torch.no_grad()
+    def act(self, obs: Tensor, deterministic: bool = False) -> Tensor:
+        dist = self.policy.distribution(obs)
+        if deterministic:
+            out: Tensor = self.policy.mode(dist)
+            return out
+        sampled: Tensor = self.policy.sample(dist, self.generator)
+        return sampled
+
+    @torch.no_grad()
+    def step(self, obs: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        """``(action, log pi(action|s), V(s))`` for one rollout step of every env."""
+        dist = self.policy.distribution(obs)
+        action = self.policy.sample(dist, self.generator)
+        return action, dist.log_prob(action), self.value(obs)
+
+    @torch.no_grad()
+    def values(self, obs: Tensor) -> Tensor:
+        out: Tensor = self.value(obs)
+        return out
+
+    def reset(self) -> None:
+        """Rollout agents keep no per-episode state."""
+
+    def set_progress(self, fraction: float) -> None:
+        """No schedules."""

@@ -1,0 +1,148 @@
+"""What both training loops share: the counters a checkpoint carries, metric averaging,
+the finiteness check, and ``LoopBase`` (checkpointed state, wall time, evaluation)."""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import gymnasium as gym
+import torch
+
+from drlzoo.control import RunControl
+from drlzoo.errors import NonFiniteError
+from drlzoo.logger import RunLogger
+from drlzoo.loops.evaluation import run_episodes
+
+log = logging.getLogger("drlzoo")
+
+
+@dataclass
+class LoopState:
+    """Counters a checkpoint must carry so that a resumed run continues where it stopped."""
+
+    step: int = 0
+    episodes: int = 0
+    updates: int = 0
+    eval_rounds: int = 0
+    last_eval_mean: float = math.nan
+    last_eval_std: float = math.nan
+    best_eval_mean: float = -math.inf
+    last_episode_return: float = math.nan
+    wall_time: float = 0.0  # seconds of training over every segment of a resumed run
+
+
+class MetricMeans:
+    """Running sums of tensor metrics; one ``.item()`` per metric per log interval."""
+
+    def __init__(self) -> None:
+        self.sums: dict[str, torch.Tensor] = {}
+        self.counts: dict[str, int] = {}
+
+    def add(self, metrics: dict[str, torch.Tensor]) -> None:
+        for k, v in metrics.items():
+            if k in self.sums:
+                self.sums[k] += v
+                self.counts[k] += 1
+            else:
+                self.sums[k] = v.clone()
+                self.counts[k] = 1
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"sums": dict(self.sums), "counts": dict(self.counts)}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.sums, self.counts = dict(state["sums"]), dict(state["counts"])
+
+    def pop(self) -> dict[str, float]:
+        means = {k: float(v) / self.counts[k] for k, v in self.sums.items()}
+        self.sums.clear()
+        self.counts.clear()
+        return means
+
+
+def check_finite(metrics: dict[str, torch.Tensor], step: int, update: int) -> None:
+    """Stop on the first NaN/inf metric of an update, naming it: one fused check per update
+    (about 10 us against milliseconds for the update itself)."""
+    if bool(torch.isfinite(torch.stack(list(metrics.values()))).all()):
+        return
+    name, value = next((k, float(v)) for k, v in metrics.items() if not math.isfinite(float(v)))
+    raise NonFiniteError(
+        f"non-finite loss: loss/{name} = {value} at step {step} (gradient step {update})"
+    )
+
+
+class LoopBase:
+    """State and evaluation of a training loop; subclasses implement ``run`` and
+    ``checkpoint`` (one level of inheritance, DESIGN.md principle 2)."""
+
+    def __init__(
+        self,
+        cfg: Any,
+        agent: Any,
+        eval_env: gym.Env,
+        logger: RunLogger,
+        device: torch.device,
+        checkpoint_fn: Callable[[], None] | None = None,
+        control: RunControl | None = None,
+    ) -> None:
+        self.cfg, self.agent, self.eval_env = cfg, agent, eval_env
+        self.logger, self.device = logger, device
+        self.checkpoint_fn = checkpoint_fn
+        self.control = control or RunControl()
+        self.state = LoopState()
+        self.metrics = MetricMeans()
+        self.last_checkpoint_step = -1
+        self.stopped = False  # set when a stop signal ended run() before total_steps
+        self._wall_base, self._t_start = 0.0, time.perf_counter()
+
+    def state_dict(self) -> dict[str, Any]:
+        self.sync_wall_time()
+        return {"counters": asdict(self.state), "metrics": self.metrics.state_dict()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.state = LoopState(**state["counters"])
+        self.metrics.load_state_dict(state["metrics"])
+        self.last_checkpoint_step = self.state.step
+        self._wall_base = self.state.wall_time
+
+    def start_clock(self) -> None:
+        self._t_start, self._wall_base = time.perf_counter(), self.state.wall_time
+
+    def sync_wall_time(self) -> None:
+        self.state.wall_time = self._wall_base + time.perf_counter() - self._t_start
+
+    def checkpoint(self) -> None:
+        raise NotImplementedError
+
+    def evaluate(self) -> None:
+        s, cfg = self.state, self.cfg
+        # Seed the eval env once; later rounds continue its RNG (reproducible, not identical).
+        seed = cfg.seed + 10_000 if s.eval_rounds == 0 else None
+        returns = run_episodes(self.agent, self.eval_env, cfg.eval.episodes, self.device, seed)
+        s.eval_rounds += 1
+        s.last_eval_mean, s.last_eval_std = float(returns.mean()), float(returns.std())
+        s.best_eval_mean = max(s.best_eval_mean, s.last_eval_mean)
+        self.logger.scalars(
+            {"eval/return_mean": s.last_eval_mean, "eval/return_std": s.last_eval_std}, s.step
+        )
+        self.logger.postfix(eval=s.last_eval_mean)
+        log.info("step %d  eval return %.1f ± %.1f", s.step, s.last_eval_mean, s.last_eval_std)
+
+    def log_scalars(self, t_log: float, step_log: int) -> tuple[float, int]:
+        """``perf/sps`` since the last call and the metric means; returns the new mark."""
+        now, s = time.perf_counter(), self.state
+        sps = (s.step - step_log) / max(now - t_log, 1e-9)
+        scalars = {f"loss/{k}": v for k, v in self.metrics.pop().items()}
+        self.logger.scalars({"perf/sps": sps, **scalars}, s.step)
+        self.logger.advance_to(s.step)
+        return now, s.step
+
+    def after_checkpoint_request(self) -> None:
+        if self.control.checkpoint_requested:
+            self.control.checkpoint_requested = False
+            log.info("step %d: checkpoint written on request (SIGUSR1)", self.state.step)

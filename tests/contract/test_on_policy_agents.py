@@ -1,0 +1,116 @@
+"""The contract suite for the on-policy agents (A2C, TRPO), over both action spaces.
+
+A new on-policy agent joins by adding one line to AGENTS.
+"""
+
+from __future__ import annotations
+
+import io
+
+import pytest
+import torch
+
+from drlzoo.logger import RunLogger
+from drlzoo.loops.on_policy import OnPolicyLoop
+from drlzoo.train import build
+from tests.conftest import train_config
+
+AGENTS = [
+    ("a2c", "CartPole", []),
+    ("a2c", "Pendulum", []),
+    ("trpo", "CartPole", ["algo.n_steps=256"]),
+    ("trpo", "Pendulum", ["algo.n_steps=256"]),
+]
+SMALL = ["algo.hidden_sizes=[16,16]", "eval.episodes=1", "log.progress=false"]
+
+
+def make(algo: str, env: str, extra: list[str], *more: str):
+    tc = train_config(f"algo={algo}", f"env={env}", *SMALL, *extra, *more)
+    return tc, *build(tc, torch.device("cpu"))
+
+
+def rollout_batch(tc, envs, agent, rollout, tmp_path):
+    """One real rollout collected by the on-policy loop, with advantages computed."""
+    logger = RunLogger(tmp_path, 10**6, progress=False)
+    loop = OnPolicyLoop(tc, agent, envs, None, rollout, logger, torch.device("cpu"))
+    obs, _ = envs.reset(seed=0)
+    rollout.reset(fresh_episodes=True)
+    n = envs.num_envs
+    obs = loop.collect(obs, torch.zeros(n).numpy(), torch.zeros(n, dtype=torch.int64).numpy())
+    last = agent.values(torch.as_tensor(obs).float())
+    rollout.compute_returns_and_advantages(last, tc.algo.gamma, tc.algo.gae_lambda)
+    logger.close()
+    return rollout.get()
+
+
+@pytest.fixture(params=AGENTS, ids=lambda p: f"{p[0]}-{p[1]}")
+def setup(request, tmp_path):
+    tc, envs, _eval_env, agent, rollout = make(*request.param)
+    return tc, request.param, agent, rollout_batch(tc, envs, agent, rollout, tmp_path)
+
+
+def test_update_runs_and_reports_finite_metrics(setup) -> None:
+    _, _, agent, batch = setup
+    metrics = agent.update(batch)
+    assert "critic" in metrics
+    assert all(torch.isfinite(v) and v.dim() == 0 for v in metrics.values())
+    assert all(not v.requires_grad for v in metrics.values())
+
+
+def test_policy_loss_leaves_the_value_net_alone(setup) -> None:
+    """Advantages are constants: the policy objective sends no gradient into the critic."""
+    _, _, agent, batch = setup
+    agent.value.zero_grad(set_to_none=True)
+    logp = agent.policy.distribution(batch.obs).log_prob(batch.actions)
+    (-(batch.advantages * logp).mean()).backward()
+    assert all(p.grad is None for p in agent.value.parameters())
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in agent.policy.parameters())
+
+
+def test_state_dict_round_trips(setup) -> None:
+    _, params, agent, batch = setup
+    agent.update(batch)
+    blob = io.BytesIO()
+    torch.save(agent.state_dict(), blob)
+    blob.seek(0)
+    state = torch.load(blob, weights_only=True)
+    _, _, _, twin, _ = make(*params, "seed=123")
+    twin.load_state_dict(state)
+    obs = batch.obs[:16]
+    assert torch.equal(agent.act(obs, deterministic=True), twin.act(obs, deterministic=True))
+    assert torch.equal(agent.act(obs), twin.act(obs))  # sampling generator restored
+    m1, m2 = agent.update(batch), twin.update(batch)  # optimizer state restored too
+    assert m1.keys() == m2.keys() and all(torch.equal(m1[k], m2[k]) for k in m1)
+
+
+@pytest.mark.parametrize("algo,env_name,extra", AGENTS)
+def test_same_seed_same_run(algo, env_name, extra, tmp_path) -> None:
+    results = []
+    for i in range(2):
+        tc, envs, eval_env, agent, rollout = make(algo, env_name, extra, "seed=3",
+                                                  "total_steps=1024", "eval.every=0",
+                                                  "log.every=256")
+        logger = RunLogger(tmp_path / str(i), tc.total_steps, progress=False)
+        OnPolicyLoop(tc, agent, envs, eval_env, rollout, logger, torch.device("cpu")).run()
+        logger.close()
+        results.append([p.detach().clone() for p in agent.policy.parameters()])
+    assert all(torch.equal(a, b) for a, b in zip(*results, strict=True))
+
+
+@pytest.mark.parametrize("env_name", ["CartPole", "Pendulum"])
+def test_trpo_update_respects_the_trust_region(env_name, tmp_path) -> None:
+    """After each TRPO update the measured mean KL <= 1.5 max_kl and the surrogate improved
+    (when a step was accepted; a rejected step leaves the policy unchanged)."""
+    tc, envs, _e, agent, rollout = make("trpo", env_name, ["algo.n_steps=512"])
+    accepted = 0
+    for i in range(4):
+        batch = rollout_batch(tc, envs, agent, rollout, tmp_path / str(i))
+        before = [p.detach().clone() for p in agent.policy.parameters()]
+        m = agent.update(batch)
+        if m["step_accepted"]:
+            accepted += 1
+            assert m["kl"] <= 1.5 * tc.algo.max_kl and m["surrogate_gain"] > 0
+        else:
+            assert all(torch.equal(a, p) for a, p in zip(before, agent.policy.parameters(),
+                                                          strict=True))
+    assert accepted > 0

@@ -1,0 +1,31 @@
+"""A2C and TRPO on CartPole-v1 and InvertedPendulum-v5 within 200,000 env steps.
+
+The bars are the issue's: a mean deterministic evaluation return >= 475 on CartPole-v1
+(max 500) and >= 900 on InvertedPendulum-v5 (max 1000), reached within 200,000 env steps
+(summed over the vector env's copies); SB3 rl-zoo's A2C and TRPO solve both (CartPole 500,
+InvertedPendulum 1000). Evaluations: every 10,000 steps, 10 episodes; "reached" is the best
+one, as in the DQN tests. Exactly the command a user types, e.g.
+``python -m drlzoo.train algo=trpo env=InvertedPendulum total_steps=200000``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from drlzoo.train import train
+from tests.conftest import compose_config
+
+BARS = {"CartPole": 475.0, "InvertedPendulum": 900.0}
+
+
+@pytest.mark.learning
+@pytest.mark.parametrize("env", ["CartPole", "InvertedPendulum"])
+@pytest.mark.parametrize("algo", ["a2c", "trpo"])
+def test_on_policy_within_200k_steps(algo: str, env: str, tmp_path: Path) -> None:
+    cfg = compose_config(f"algo={algo}", f"env={env}", "total_steps=200000", "seed=0",
+                         "threads=1", "log.progress=false", "eval.every=10000")
+    summary = train(cfg, tmp_path)
+    assert summary["status"] == "completed" and summary["steps_done"] >= 200_000
+    assert summary["best_eval_return_mean"] >= BARS[env], summary
