@@ -2,6 +2,7 @@
 
     python benchmarks/speed.py                      # TD3 and SAC on HalfCheetah-v5
     python benchmarks/speed.py --algos td3 --reps 3 --steps 6000
+    python benchmarks/speed.py --algos a2c --steps 100000 --reps 3   # A2C, CartPole-v1
 
 Both programs get the same task: HalfCheetah-v5, 256-256 MLPs, batch 256, one gradient step
 per env step after ``--learning-starts`` uniform random steps, one torch thread, fp32. Each
@@ -76,6 +77,74 @@ BARE_SCRIPT = textwrap.dedent("""
 """)
 
 
+# A2C on CartPole-v1, the same work for both: 8 envs x 5 steps per update, separate 64-64
+# tanh MLPs for policy and value, RMSprop, no entropy or normalisation differences in cost.
+SB3_A2C_SCRIPT = textwrap.dedent("""
+    import json, sys, time
+    import torch
+    torch.set_num_threads(1)
+    from stable_baselines3 import A2C
+    from stable_baselines3.common.env_util import make_vec_env
+    steps = int(sys.argv[1])
+    env = make_vec_env("CartPole-v1", n_envs=8, seed=0)
+    model = A2C("MlpPolicy", env, n_steps=5, seed=0, device="cpu", verbose=0,
+                policy_kwargs=dict(net_arch=dict(pi=[64, 64], vf=[64, 64])))
+    t = time.perf_counter()
+    model.learn(total_timesteps=steps)
+    print(json.dumps({"sps": steps / (time.perf_counter() - t)}))
+""")
+
+
+def drlzoo_a2c_run(steps: int, root: Path) -> dict:
+    run_dir = Path(tempfile.mkdtemp(prefix="speed_a2c_"))
+    run([sys.executable, "-m", "drlzoo.train", "algo=a2c", "env=CartPole",
+         f"total_steps={steps}", "algo.num_envs=8", "algo.n_steps=5",
+         "algo.hidden_sizes=[64,64]", "threads=1", "device=cpu", "eval.every=0",
+         "eval.episodes=1", "checkpoint.every=0", "log.progress=false",
+         f"hydra.run.dir={run_dir}"], root)
+    summary = json.loads((run_dir / "summary.json").read_text())
+    return {"sps": steps / summary["wall_time_s"]}
+
+
+def a2c_report(steps: int, reps: int, root: Path) -> None:
+    """A2C side by side (alternating, medians); writes results/speed_a2c.md."""
+    import stable_baselines3
+
+    t0 = time.time()
+    ours, theirs = [], []
+    for rep in range(reps):
+        for prog in (["drlzoo", "sb3"] if rep % 2 == 0 else ["sb3", "drlzoo"]):
+            if prog == "drlzoo":
+                ours.append(drlzoo_a2c_run(steps, root)["sps"])
+            else:
+                theirs.append(last_json(run([sys.executable, "-c", SB3_A2C_SCRIPT,
+                                             str(steps)], root))["sps"])
+            print(f"a2c {prog} rep {rep}: {(ours if prog == 'drlzoo' else theirs)[-1]:.0f}",
+                  flush=True)
+    ratio = statistics.median(ours) / statistics.median(theirs)
+    lines = [
+        f"# Speed: drlzoo A2C vs stable-baselines3 {stable_baselines3.__version__} A2C, "
+        "CartPole-v1",
+        "",
+        f"- Command: `python benchmarks/speed.py {' '.join(sys.argv[1:])}`",
+        f"- Machine: {machine()}",
+        f"- drlzoo commit: {git_commit()}; {(time.time() - t0) / 60:.1f} min",
+        f"- Each run: {steps} env steps, 8 envs x 5 steps per update, separate 64-64 policy "
+        f"and value MLPs, RMSprop, 1 torch thread, CPU; {reps} runs per program, "
+        "alternating; medians. drlzoo's time is its summary.json wall time (which also covers "
+        "a final 1-episode evaluation); SB3's is its learn() call.",
+        "",
+        "| algo | drlzoo steps/s | SB3 steps/s | ratio | runs (drlzoo / SB3) |",
+        "|---|---|---|---|---|",
+        f"| a2c | {statistics.median(ours):.0f} | {statistics.median(theirs):.0f} | "
+        f"**{ratio:.2f}x** | {[round(x) for x in ours]} / {[round(x) for x in theirs]} |",
+        "",
+    ]
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / "speed_a2c.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
 def last_json(out: str) -> dict:
     return json.loads(out.strip().splitlines()[-1])
 
@@ -115,6 +184,11 @@ def main() -> None:
     p.add_argument("--bare-updates", type=int, default=300)
     args = p.parse_args()
     root = Path(__file__).resolve().parent.parent
+    if "a2c" in args.algos:  # the on-policy comparison has its own report
+        a2c_report(args.steps, args.reps, root)
+        args.algos = [a for a in args.algos if a != "a2c"]
+        if not args.algos:
+            return
     rows = []
     t0 = time.time()
     for algo in args.algos:

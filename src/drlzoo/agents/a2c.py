@@ -23,7 +23,12 @@ from omegaconf import MISSING
 from torch import Tensor, nn
 
 from drlzoo.agents.common import load_parts, make_generator, save_parts
-from drlzoo.agents.onpolicy_common import OnPolicyConfig, RolloutActor, policy_and_value
+from drlzoo.agents.onpolicy_common import (
+    OnPolicyConfig,
+    RolloutActor,
+    obs_normalizer,
+    policy_and_value,
+)
 from drlzoo.buffers.rollout import RolloutBatch
 
 
@@ -62,6 +67,7 @@ class A2C(RolloutActor):
             params, lr=cfg.lr, alpha=cfg.rms_prop_alpha, eps=cfg.rms_prop_eps
         )
         self.generator = make_generator(seed, device)
+        self.obs_norm = obs_normalizer(cfg, obs_space, device)
 
     def update(self, batch: RolloutBatch) -> dict[str, Tensor]:
         adv = batch.advantages
@@ -87,8 +93,10 @@ class A2C(RolloutActor):
         }
 
     def state_dict(self) -> dict[str, Any]:
-        return {**save_parts(self, self.PARTS), "generator": self.generator.get_state()}
+        return {**save_parts(self, self.PARTS), "generator": self.generator.get_state(),
+                **self.norm_state()}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         load_parts(self, state, self.PARTS)
         self.generator.set_state(state["generator"])
+        self.load_norm_state(state)

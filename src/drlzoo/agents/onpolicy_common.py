@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import gymnasium as gym
 import torch
@@ -12,6 +13,7 @@ from omegaconf import MISSING
 from torch import Tensor
 
 from drlzoo.config import AlgoConfig
+from drlzoo.nets.normalize import ObsNormalizer
 from drlzoo.nets.policies import CategoricalPolicy, DiagGaussianPolicy, ValueHead
 
 
@@ -46,16 +48,34 @@ def policy_and_value(
     return policy, ValueHead(obs_dim, hidden_sizes)
 
 
+def obs_normalizer(cfg: OnPolicyConfig, obs_space: gym.Space, device: torch.device
+                   ) -> ObsNormalizer | None:
+    assert obs_space.shape is not None
+    return ObsNormalizer(tuple(obs_space.shape)).to(device) if cfg.normalize_obs else None
+
+
 class RolloutActor:
-    """``act`` for evaluation and ``step`` for rollouts, over a policy and a value net."""
+    """``act`` for evaluation and ``step`` for rollouts, over a policy and a value net.
+
+    Every method takes raw observations. With ``normalize_obs`` the agent owns the running
+    statistics: ``step`` (rollouts only) updates them, everything else uses them frozen, so
+    evaluation and ``drlzoo.evaluate`` see the policy exactly as trained, and the statistics
+    travel in the agent's ``state_dict``. ``step`` returns the normalised observation it
+    acted on: the rollout stores that one, so the update's log-probabilities are those of
+    the acting policy.
+    """
 
     policy: CategoricalPolicy | DiagGaussianPolicy
     value: ValueHead
     generator: torch.Generator
+    obs_norm: ObsNormalizer | None
+
+    def _normalized(self, obs: Tensor) -> Tensor:
+        return obs if self.obs_norm is None else self.obs_norm(obs)
 
     @torch.no_grad()
     def act(self, obs: Tensor, deterministic: bool = False) -> Tensor:
-        dist = self.policy.distribution(obs)
+        dist = self.policy.distribution(self._normalized(obs))
         if deterministic:
             out: Tensor = self.policy.mode(dist)
             return out
@@ -63,16 +83,26 @@ class RolloutActor:
         return sampled
 
     @torch.no_grad()
-    def step(self, obs: Tensor) -> tuple[Tensor, Tensor, Tensor]:
-        """``(action, log pi(action|s), V(s))`` for one rollout step of every env."""
+    def step(self, obs: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        """``(action, log pi(action|s), V(s), normalised s)`` for one step of every env."""
+        if self.obs_norm is not None:
+            self.obs_norm.rms.update(obs)
+        obs = self._normalized(obs)
         dist = self.policy.distribution(obs)
         action = self.policy.sample(dist, self.generator)
-        return action, dist.log_prob(action), self.value(obs)
+        return action, dist.log_prob(action), self.value(obs), obs
 
     @torch.no_grad()
     def values(self, obs: Tensor) -> Tensor:
-        out: Tensor = self.value(obs)
+        out: Tensor = self.value(self._normalized(obs))
         return out
+
+    def norm_state(self) -> dict[str, Any]:
+        return {} if self.obs_norm is None else {"obs_norm": self.obs_norm.state_dict()}
+
+    def load_norm_state(self, state: dict[str, Any]) -> None:
+        if self.obs_norm is not None:
+            self.obs_norm.load_state_dict(state["obs_norm"])
 
     def reset(self) -> None:
         """Rollout agents keep no per-episode state."""

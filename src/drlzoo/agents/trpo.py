@@ -27,7 +27,12 @@ from torch import Tensor
 from torch.distributions import kl_divergence
 
 from drlzoo.agents.common import adam, load_parts, make_generator, save_parts
-from drlzoo.agents.onpolicy_common import OnPolicyConfig, RolloutActor, policy_and_value
+from drlzoo.agents.onpolicy_common import (
+    OnPolicyConfig,
+    RolloutActor,
+    obs_normalizer,
+    policy_and_value,
+)
 from drlzoo.buffers.rollout import RolloutBatch
 from drlzoo.trust_region import (
     backtracking_line_search,
@@ -63,6 +68,7 @@ class TRPO(RolloutActor):
         self.policy, self.value = policy.to(device), value.to(device)
         self.vf_optimizer = adam(self.value.parameters(), cfg.vf_lr)
         self.generator = make_generator(seed, device)
+        self.obs_norm = obs_normalizer(cfg, obs_space, device)
 
     def policy_step(self, batch: RolloutBatch, adv: Tensor) -> dict[str, Tensor]:
         """One trust-region step of the policy (Appendix C)."""
@@ -123,8 +129,10 @@ class TRPO(RolloutActor):
         return metrics
 
     def state_dict(self) -> dict[str, Any]:
-        return {**save_parts(self, self.PARTS), "generator": self.generator.get_state()}
+        return {**save_parts(self, self.PARTS), "generator": self.generator.get_state(),
+                **self.norm_state()}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         load_parts(self, state, self.PARTS)
         self.generator.set_state(state["generator"])
+        self.load_norm_state(state)

@@ -26,6 +26,7 @@ from drlzoo.buffers.rollout import RolloutBuffer
 from drlzoo.control import RunControl
 from drlzoo.logger import RunLogger
 from drlzoo.loops.common import LoopBase, LoopState, check_finite
+from drlzoo.nets.normalize import RewardScaler
 
 log = logging.getLogger("drlzoo")
 
@@ -59,9 +60,24 @@ class OnPolicyLoop(LoopBase):
         super().__init__(cfg, agent, eval_env, logger, device, checkpoint_fn, control)
         self.envs, self.rollout = envs, rollout
         self._need_reset = True
+        # Reward scaling is the loop's (the agent never sees raw rewards); the agent owns
+        # the observation statistics (agents/onpolicy_common.py).
+        self.reward_scaler = (
+            RewardScaler(envs.num_envs, cfg.algo.gamma) if cfg.algo.normalize_reward else None
+        )
         # Box actions are sampled from an unbounded Gaussian: clip to the env's [-1, 1].
-        space = envs.single_action_space
-        self._clip = isinstance(space, gym.spaces.Box)
+        self._clip = isinstance(envs.single_action_space, gym.spaces.Box)
+
+    def state_dict(self) -> dict[str, Any]:
+        state = super().state_dict()
+        if self.reward_scaler is not None:
+            state["reward_scaler"] = self.reward_scaler.state_dict()
+        return state
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        super().load_state_dict(state)
+        if self.reward_scaler is not None:
+            self.reward_scaler.load_state_dict(state["reward_scaler"])
 
     def checkpoint(self) -> None:
         if self.checkpoint_fn is not None:
@@ -78,7 +94,7 @@ class OnPolicyLoop(LoopBase):
         left = -(-(self.cfg.total_steps - s.step) // n)  # ceil division
         for _ in range(min(self.cfg.algo.n_steps, left)):
             obs_t = batch_tensor(obs, device)
-            action, log_prob, value = agent.step(obs_t)
+            action, log_prob, value, obs_t = agent.step(obs_t)  # obs_t: as the policy saw it
             env_action = action.cpu().numpy()
             if self._clip:
                 env_action = np.clip(env_action, -1.0, 1.0)
@@ -89,7 +105,10 @@ class OnPolicyLoop(LoopBase):
                 idx = np.flatnonzero(truncated)
                 final_obs = np.stack([infos["final_obs"][i] for i in idx])
                 final_values[idx] = agent.values(batch_tensor(final_obs, device))
-            self.rollout.add(obs_t, action, log_prob, reward, value, terminated, truncated,
+            train_reward = reward if self.reward_scaler is None else self.reward_scaler(
+                torch.as_tensor(reward), torch.as_tensor(terminated | truncated)
+            )
+            self.rollout.add(obs_t, action, log_prob, train_reward, value, terminated, truncated,
                              final_values)
             s.step += n
             ep_return += reward
