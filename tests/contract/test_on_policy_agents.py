@@ -20,6 +20,8 @@ AGENTS = [
     ("a2c", "Pendulum", []),
     ("trpo", "CartPole", ["algo.n_steps=256"]),
     ("trpo", "Pendulum", ["algo.n_steps=256"]),
+    ("a2c", "Pendulum", ["algo.normalize_obs=true", "algo.normalize_reward=true"]),
+    ("trpo", "CartPole", ["algo.n_steps=256", "algo.normalize_obs=true"]),
 ]
 SMALL = ["algo.hidden_sizes=[16,16]", "eval.episodes=1", "log.progress=false"]
 
@@ -114,3 +116,17 @@ def test_trpo_update_respects_the_trust_region(env_name, tmp_path) -> None:
             assert all(torch.equal(a, p) for a, p in zip(before, agent.policy.parameters(),
                                                           strict=True))
     assert accepted > 0
+
+
+def test_observation_statistics_update_in_rollouts_only(tmp_path) -> None:
+    """Normalisation statistics move while collecting, stay frozen while acting for an
+    evaluation, and travel in the agent's state_dict."""
+    tc, envs, _e, agent, rollout = make("a2c", "Pendulum", ["algo.normalize_obs=true"])
+    rollout_batch(tc, envs, agent, rollout, tmp_path)
+    rms = agent.obs_norm.rms
+    assert rms.count > 40 and not torch.all(rms.mean == 0)
+    frozen = {k: v.clone() for k, v in rms.state_dict().items()}
+    agent.act(torch.randn(5, 3) * 100, deterministic=True)
+    agent.values(torch.randn(5, 3) * 100)
+    assert all(torch.equal(frozen[k], v) for k, v in rms.state_dict().items())
+    assert torch.equal(agent.state_dict()["obs_norm"]["rms.mean"], rms.mean)
