@@ -64,7 +64,7 @@ class A2C(RolloutActor):
         self.policy, self.value = policy.to(device), value.to(device)
         params = [*self.policy.parameters(), *self.value.parameters()]
         self.optimizer = torch.optim.RMSprop(
-            params, lr=cfg.lr, alpha=cfg.rms_prop_alpha, eps=cfg.rms_prop_eps
+            params, lr=cfg.lr, alpha=cfg.rms_prop_alpha, eps=cfg.rms_prop_eps, foreach=True
         )
         self.generator = make_generator(seed, device)
         self.obs_norm = obs_normalizer(cfg, obs_space, device)
@@ -82,7 +82,8 @@ class A2C(RolloutActor):
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         grad_norm = nn.utils.clip_grad_norm_(
-            [*self.policy.parameters(), *self.value.parameters()], self.cfg.max_grad_norm
+            [*self.policy.parameters(), *self.value.parameters()], self.cfg.max_grad_norm,
+            foreach=True,
         )
         self.optimizer.step()
         return {

@@ -88,9 +88,8 @@ class RolloutActor:
         if self.obs_norm is not None:
             self.obs_norm.rms.update(obs)
         obs = self._normalized(obs)
-        dist = self.policy.distribution(obs)
-        action = self.policy.sample(dist, self.generator)
-        return action, dist.log_prob(action), self.value(obs), obs
+        action, log_prob = self.policy.sample_with_log_prob(obs, self.generator)
+        return action, log_prob, self.value(obs), obs
 
     @torch.no_grad()
     def values(self, obs: Tensor) -> Tensor:

@@ -13,6 +13,7 @@ KL divergences come from ``torch.distributions``.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import torch
@@ -20,6 +21,8 @@ from torch import Tensor, nn
 from torch.distributions import Categorical, Distribution, Independent, Normal
 
 from drlzoo.nets.mlp import mlp
+
+_LOG_2PI = math.log(2 * math.pi)
 
 
 class CategoricalPolicy(nn.Module):
@@ -29,7 +32,17 @@ class CategoricalPolicy(nn.Module):
         self.logits = mlp(obs_dim, n_actions, hidden_sizes, activation)
 
     def distribution(self, obs: Tensor) -> Distribution:
-        return Categorical(logits=self.logits(obs))
+        # validate_args=False: the checks cost more than the whole sampling on small nets.
+        return Categorical(logits=self.logits(obs), validate_args=False)
+
+    def sample_with_log_prob(
+        self, obs: Tensor, generator: torch.Generator | None
+    ) -> tuple[Tensor, Tensor]:
+        """The rollout hot path: ``(a ~ pi(.|s), log pi(a|s))`` without building a
+        distribution object (one log-softmax, one multinomial draw, one gather)."""
+        logp = torch.log_softmax(self.logits(obs), dim=-1)
+        action = torch.multinomial(logp.exp(), 1, generator=generator)
+        return action.squeeze(-1), logp.gather(-1, action).squeeze(-1)
 
     def sample(self, dist: Distribution, generator: torch.Generator | None) -> Tensor:
         assert isinstance(dist, Categorical)
@@ -49,7 +62,19 @@ class DiagGaussianPolicy(nn.Module):
 
     def distribution(self, obs: Tensor) -> Distribution:
         mean = self.mean(obs)
-        return Independent(Normal(mean, self.log_std.exp().expand_as(mean)), 1)
+        normal = Normal(mean, self.log_std.exp().expand_as(mean), validate_args=False)
+        return Independent(normal, 1, validate_args=False)
+
+    def sample_with_log_prob(
+        self, obs: Tensor, generator: torch.Generator | None
+    ) -> tuple[Tensor, Tensor]:
+        """``(a = mu + sigma * eps, log N(a; mu, sigma^2))`` summed over action dims:
+        ``log pi(a|s) = -sum_i (eps_i^2 / 2 + log sigma_i) - d/2 log(2 pi)``."""
+        mean = self.mean(obs)
+        eps = torch.randn(mean.shape, generator=generator, device=mean.device)
+        action = mean + self.log_std.exp() * eps
+        logp = -(0.5 * eps.pow(2) + self.log_std).sum(-1) - 0.5 * mean.shape[-1] * _LOG_2PI
+        return action, logp
 
     def sample(self, dist: Distribution, generator: torch.Generator | None) -> Tensor:
         assert isinstance(dist, Independent) and isinstance(dist.base_dist, Normal)
