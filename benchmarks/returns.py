@@ -34,6 +34,10 @@ PUBLISHED = {
     ("td3", "Hopper", 100_000): "659.5 ± 752.3 (TD3 authors' curves, v1, 10 seeds)",
     ("sac", "Hopper", 100_000): "2613.5 ± 990.8 (Tianshou, v3, 10 seeds)",
     ("dqn", "CartPole", 50_000): "500 (SB3 rl-zoo benchmark, 5e4 steps)",
+    ("a2c", "HalfCheetah", 1_000_000): "3041.2 ± 157.3 (SB3 rl-zoo, v3)",
+    ("a2c", "Hopper", 1_000_000): "733.5 ± 376.6 (SB3 rl-zoo, v3)",
+    ("trpo", "HalfCheetah", 1_000_000): "1785.5 ± 68.7 (SB3 rl-zoo, sb3-contrib, v3)",
+    ("trpo", "Hopper", 1_000_000): "3618.4 ± 356.8 (SB3 rl-zoo, sb3-contrib, v3)",
 }
 
 
