@@ -178,3 +178,32 @@ def test_dqn_with_every_switch_resumes_exactly(tmp_path: Path) -> None:
     assert_same(load(run_dir), load(reference))
     for tag in ("eval/return_mean", "loss/critic", "loss/epsilon"):
         assert scalars(run_dir, tag) == scalars(reference, tag), tag
+
+
+# A2C over a vector env with observation and reward normalisation: every copy's RNG, the
+# running statistics (agent: observations; loop: rewards) and RMSprop's state must resume.
+SMALL_A2C = [
+    "algo=a2c", "env=Pendulum", "total_steps=6000", "algo.num_envs=4",
+    "algo.normalize_obs=true", "algo.normalize_reward=true", "algo.hidden_sizes=[32,32]",
+    "checkpoint.every=2000", "eval.every=500", "eval.episodes=2", "log.every=500",
+    "threads=1", "log.progress=false",
+]
+
+
+def test_a2c_with_normalisation_resumes_exactly(tmp_path: Path) -> None:
+    reference = tmp_path / "reference"
+    proc = run([*TRAIN, *SMALL_A2C, f"hydra.run.dir={reference}"], cwd=REPO)
+    assert proc.returncode == 0, proc.stderr
+    run_dir = tmp_path / "run"
+    killed = start([*TRAIN, *SMALL_A2C, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    wait_for(killed, lambda line: eval_step(line) == 3000)
+    killed.send_signal(signal.SIGKILL)
+    killed.wait(timeout=30)
+    state = load(run_dir)
+    assert state["loop"]["counters"]["step"] == 2000
+    assert "obs_norm" in state["agent"] and "reward_scaler" in state["loop"]
+    again = run([*TRAIN, *SMALL_A2C, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    assert again.returncode == 0, again.stderr
+    assert_same(load(run_dir), load(reference))
+    for tag in ("eval/return_mean", "loss/critic", "loss/actor"):
+        assert scalars(run_dir, tag) == scalars(reference, tag), tag
