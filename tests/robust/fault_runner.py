@@ -41,6 +41,8 @@ def nan_loss(n: int) -> None:
 
     calls = 0
     for spec in ALGOS.values():
+        if not hasattr(spec.agent, "critic_loss"):  # on-policy agents have no TD loss
+            continue
         original = spec.agent.critic_loss
 
         def critic_loss(self: Any, *args: Any, _original: Any = original, **kw: Any) -> Any:
