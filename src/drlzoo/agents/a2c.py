@@ -14,7 +14,6 @@ One loss, one RMSprop step over policy and value networks, gradients clipped:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import gymnasium as gym
 import torch
@@ -22,13 +21,7 @@ import torch.nn.functional as F
 from omegaconf import MISSING
 from torch import Tensor, nn
 
-from drlzoo.agents.common import load_parts, make_generator, save_parts
-from drlzoo.agents.onpolicy_common import (
-    OnPolicyConfig,
-    RolloutActor,
-    obs_normalizer,
-    policy_and_value,
-)
+from drlzoo.agents.onpolicy_common import OnPolicyConfig, RolloutActor
 from drlzoo.buffers.rollout import RolloutBatch
 
 
@@ -59,20 +52,15 @@ class A2C(RolloutActor):
         self, cfg: A2CConfig, obs_space: gym.Space, action_space: gym.Space,
         device: torch.device, seed: int,
     ) -> None:
-        self.cfg, self.device = cfg, device
-        policy, value = policy_and_value(obs_space, action_space, cfg.hidden_sizes)
-        self.policy, self.value = policy.to(device), value.to(device)
-        params = [*self.policy.parameters(), *self.value.parameters()]
+        super().__init__(cfg, obs_space, action_space, device, seed)
+        self.cfg: A2CConfig = cfg
+        self.params = [*self.policy.parameters(), *self.value.parameters()]
         self.optimizer = torch.optim.RMSprop(
-            params, lr=cfg.lr, alpha=cfg.rms_prop_alpha, eps=cfg.rms_prop_eps, foreach=True
+            self.params, lr=cfg.lr, alpha=cfg.rms_prop_alpha, eps=cfg.rms_prop_eps, foreach=True
         )
-        self.generator = make_generator(seed, device)
-        self.obs_norm = obs_normalizer(cfg, obs_space, device)
 
     def update(self, batch: RolloutBatch) -> dict[str, Tensor]:
-        adv = batch.advantages
-        if self.cfg.normalize_advantage:
-            adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+        adv = self.advantages(batch)
         dist = self.policy.distribution(batch.obs)
         policy_loss, value_loss, entropy = a2c_losses(
             dist.log_prob(batch.actions), dist.entropy(), self.value(batch.obs), adv,
@@ -81,10 +69,7 @@ class A2C(RolloutActor):
         loss = policy_loss + self.cfg.vf_coef * value_loss - self.cfg.ent_coef * entropy
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
-        grad_norm = nn.utils.clip_grad_norm_(
-            [*self.policy.parameters(), *self.value.parameters()], self.cfg.max_grad_norm,
-            foreach=True,
-        )
+        grad_norm = nn.utils.clip_grad_norm_(self.params, self.cfg.max_grad_norm, foreach=True)
         self.optimizer.step()
         return {
             "actor": policy_loss.detach(),
@@ -92,12 +77,3 @@ class A2C(RolloutActor):
             "entropy": entropy.detach(),
             "grad_norm": grad_norm.detach(),
         }
-
-    def state_dict(self) -> dict[str, Any]:
-        return {**save_parts(self, self.PARTS), "generator": self.generator.get_state(),
-                **self.norm_state()}
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        load_parts(self, state, self.PARTS)
-        self.generator.set_state(state["generator"])
-        self.load_norm_state(state)

@@ -12,6 +12,8 @@ import torch
 from omegaconf import MISSING
 from torch import Tensor
 
+from drlzoo.agents.common import load_parts, make_generator, save_parts
+from drlzoo.buffers.rollout import RolloutBatch
 from drlzoo.config import AlgoConfig
 from drlzoo.nets.normalize import ObsNormalizer
 from drlzoo.nets.policies import CategoricalPolicy, DiagGaussianPolicy, ValueHead
@@ -65,10 +67,17 @@ class RolloutActor:
     the acting policy.
     """
 
-    policy: CategoricalPolicy | DiagGaussianPolicy
-    value: ValueHead
-    generator: torch.Generator
-    obs_norm: ObsNormalizer | None
+    PARTS: tuple[str, ...] = ("policy", "value")  # + each algorithm's optimizer(s)
+
+    def __init__(
+        self, cfg: OnPolicyConfig, obs_space: gym.Space, action_space: gym.Space,
+        device: torch.device, seed: int,
+    ) -> None:
+        self.cfg, self.device = cfg, device
+        policy, value = policy_and_value(obs_space, action_space, cfg.hidden_sizes)
+        self.policy, self.value = policy.to(device), value.to(device)
+        self.generator = make_generator(seed, device)
+        self.obs_norm = obs_normalizer(cfg, obs_space, device)
 
     def _normalized(self, obs: Tensor) -> Tensor:
         return obs if self.obs_norm is None else self.obs_norm(obs)
@@ -96,10 +105,22 @@ class RolloutActor:
         out: Tensor = self.value(self._normalized(obs))
         return out
 
-    def norm_state(self) -> dict[str, Any]:
-        return {} if self.obs_norm is None else {"obs_norm": self.obs_norm.state_dict()}
+    def advantages(self, batch: RolloutBatch) -> Tensor:
+        """The rollout's advantages, standardised with ``normalize_advantage``."""
+        adv = batch.advantages
+        if self.cfg.normalize_advantage:
+            adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+        return adv
 
-    def load_norm_state(self, state: dict[str, Any]) -> None:
+    def state_dict(self) -> dict[str, Any]:
+        state = {**save_parts(self, self.PARTS), "generator": self.generator.get_state()}
+        if self.obs_norm is not None:
+            state["obs_norm"] = self.obs_norm.state_dict()
+        return state
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        load_parts(self, state, self.PARTS)
+        self.generator.set_state(state["generator"])
         if self.obs_norm is not None:
             self.obs_norm.load_state_dict(state["obs_norm"])
 

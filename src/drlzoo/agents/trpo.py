@@ -17,7 +17,6 @@ minibatch regression on the returns); advantages are GAE(lambda) (Schulman et al
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import gymnasium as gym
 import torch
@@ -26,13 +25,8 @@ from omegaconf import MISSING
 from torch import Tensor
 from torch.distributions import kl_divergence
 
-from drlzoo.agents.common import adam, load_parts, make_generator, save_parts
-from drlzoo.agents.onpolicy_common import (
-    OnPolicyConfig,
-    RolloutActor,
-    obs_normalizer,
-    policy_and_value,
-)
+from drlzoo.agents.common import adam
+from drlzoo.agents.onpolicy_common import OnPolicyConfig, RolloutActor
 from drlzoo.buffers.rollout import RolloutBatch
 from drlzoo.trust_region import (
     backtracking_line_search,
@@ -63,12 +57,9 @@ class TRPO(RolloutActor):
         self, cfg: TRPOConfig, obs_space: gym.Space, action_space: gym.Space,
         device: torch.device, seed: int,
     ) -> None:
-        self.cfg, self.device = cfg, device
-        policy, value = policy_and_value(obs_space, action_space, cfg.hidden_sizes)
-        self.policy, self.value = policy.to(device), value.to(device)
+        super().__init__(cfg, obs_space, action_space, device, seed)
+        self.cfg: TRPOConfig = cfg
         self.vf_optimizer = adam(self.value.parameters(), cfg.vf_lr)
-        self.generator = make_generator(seed, device)
-        self.obs_norm = obs_normalizer(cfg, obs_space, device)
 
     def policy_step(self, batch: RolloutBatch, adv: Tensor) -> dict[str, Tensor]:
         """One trust-region step of the policy (Appendix C)."""
@@ -121,18 +112,7 @@ class TRPO(RolloutActor):
         return torch.stack(losses).mean()
 
     def update(self, batch: RolloutBatch) -> dict[str, Tensor]:
-        adv = batch.advantages
-        if self.cfg.normalize_advantage:
-            adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+        adv = self.advantages(batch)
         metrics = self.policy_step(batch, adv.detach())
         metrics["critic"] = self.value_step(batch)
         return metrics
-
-    def state_dict(self) -> dict[str, Any]:
-        return {**save_parts(self, self.PARTS), "generator": self.generator.get_state(),
-                **self.norm_state()}
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        load_parts(self, state, self.PARTS)
-        self.generator.set_state(state["generator"])
-        self.load_norm_state(state)
