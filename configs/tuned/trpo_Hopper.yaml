@@ -1,6 +1,16 @@
 # @package _global_
-# Hopper-v5: normalised observations, as SB3 rl-zoo does for its on-policy MuJoCo runs
-# (the values here were not checked against its trpo.yml); the rest are the SB3-contrib
-# TRPO defaults of configs/algo/trpo.yaml.
+# Hopper-v5: SB3 rl-zoo's TRPO setting (hyperparams/trpo.yml, "mujoco-defaults";
+# the default target_kl 0.01; behind the published 1M-step numbers in shared/BENCHMARKS.md):
+# 2 envs x 1024 steps per update, normalised observations and rewards (VecNormalize),
+# 25 conjugate-gradient steps, 20 value-function epochs of minibatch 128 at Adam 1e-3.
 algo:
+  num_envs: 2
+  n_steps: 1024
+  cg_iters: 25
+  cg_damping: 0.1
+  vf_lr: 0.001
+  vf_epochs: 20
+  vf_batch_size: 128
+  gae_lambda: 0.95
   normalize_obs: true
+  normalize_reward: true
