@@ -21,3 +21,4 @@ vector: sync
 normalize_obs: false
 normalize_reward: false
 normalize_advantage: false
+ortho_init: true           # orthogonal init, gains sqrt(2) torso, 0.01 policy out, 1 value out (baselines, SB3)

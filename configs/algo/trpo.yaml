@@ -23,3 +23,4 @@ vector: sync
 normalize_obs: false
 normalize_reward: false
 normalize_advantage: true   # SB3-contrib
+ortho_init: true           # orthogonal init, gains sqrt(2) torso, 0.01 policy out, 1 value out (baselines, SB3)

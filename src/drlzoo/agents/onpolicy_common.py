@@ -15,6 +15,7 @@ from torch import Tensor
 from drlzoo.agents.common import load_parts, make_generator, save_parts
 from drlzoo.buffers.rollout import RolloutBatch
 from drlzoo.config import AlgoConfig
+from drlzoo.nets.mlp import orthogonal_init
 from drlzoo.nets.normalize import ObsNormalizer
 from drlzoo.nets.policies import CategoricalPolicy, DiagGaussianPolicy, ValueHead
 
@@ -32,13 +33,17 @@ class OnPolicyConfig(AlgoConfig):
     normalize_obs: bool = False  # running mean/std of observations, frozen in evaluation
     normalize_reward: bool = False  # scale rewards by the std of the discounted return
     normalize_advantage: bool = False
+    ortho_init: bool = True  # orthogonal initialisation, as baselines/SB3 (nets/mlp.py)
 
 
 def policy_and_value(
-    obs_space: gym.Space, action_space: gym.Space, hidden_sizes: list[int]
+    obs_space: gym.Space, action_space: gym.Space, hidden_sizes: list[int],
+    ortho_init: bool = True,
 ) -> tuple[CategoricalPolicy | DiagGaussianPolicy, ValueHead]:
     """A categorical policy for Discrete actions, a diagonal Gaussian for Box actions, and
-    a separate value network (no shared torso, as in SB3's default MLP policy)."""
+    a separate value network (no shared torso, as in SB3's default MLP policy), initialised
+    orthogonally (gains sqrt(2) / 0.01 / 1, see ``orthogonal_init``) unless ``ortho_init``
+    is false (then PyTorch's default initialisation)."""
     assert obs_space.shape is not None
     obs_dim = math.prod(obs_space.shape)
     policy: CategoricalPolicy | DiagGaussianPolicy
@@ -47,7 +52,11 @@ def policy_and_value(
     else:
         assert isinstance(action_space, gym.spaces.Box) and action_space.shape is not None
         policy = DiagGaussianPolicy(obs_dim, int(action_space.shape[0]), hidden_sizes)
-    return policy, ValueHead(obs_dim, hidden_sizes)
+    value = ValueHead(obs_dim, hidden_sizes)
+    if ortho_init:
+        orthogonal_init(policy, math.sqrt(2), 0.01)
+        orthogonal_init(value, math.sqrt(2), 1.0)
+    return policy, value
 
 
 def obs_normalizer(cfg: OnPolicyConfig, obs_space: gym.Space, device: torch.device
@@ -74,7 +83,8 @@ class RolloutActor:
         device: torch.device, seed: int,
     ) -> None:
         self.cfg, self.device = cfg, device
-        policy, value = policy_and_value(obs_space, action_space, cfg.hidden_sizes)
+        policy, value = policy_and_value(obs_space, action_space, cfg.hidden_sizes,
+                                         cfg.ortho_init)
         self.policy, self.value = policy.to(device), value.to(device)
         self.generator = make_generator(seed, device)
         self.obs_norm = obs_normalizer(cfg, obs_space, device)

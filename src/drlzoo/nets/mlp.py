@@ -24,3 +24,17 @@ def mlp(
     if output_activation is not None:
         layers.append(output_activation())
     return nn.Sequential(*layers)
+
+
+def orthogonal_init(net: nn.Module, hidden_gain: float, out_gain: float) -> None:
+    """Orthogonal weights (Saxe et al. 2014) and zero biases for every ``nn.Linear`` of
+    ``net``: gain ``hidden_gain`` for the hidden layers, ``out_gain`` for the last one.
+
+    The on-policy actor-critics of OpenAI baselines and SB3 (the published A2C/TRPO numbers)
+    use sqrt(2) for the tanh torso, 0.01 for the policy's output, so the initial policy is
+    close to uniform (Categorical) or zero-mean (Gaussian), and 1 for the value output.
+    """
+    linears = [m for m in net.modules() if isinstance(m, nn.Linear)]
+    for i, layer in enumerate(linears):
+        nn.init.orthogonal_(layer.weight, gain=out_gain if i == len(linears) - 1 else hidden_gain)
+        nn.init.zeros_(layer.bias)
