@@ -2,7 +2,7 @@
 
     python benchmarks/speed.py                      # TD3 and SAC on HalfCheetah-v5
     python benchmarks/speed.py --algos td3 --reps 3 --steps 6000
-    python benchmarks/speed.py --algos a2c --steps 100000 --reps 3   # A2C, CartPole-v1
+    python benchmarks/speed.py --algos a2c --steps 100000 --reps 3   # A2C, CartPole-v1, seeds 0-2
 
 Both programs get the same task: HalfCheetah-v5, 256-256 MLPs, batch 256, one gradient step
 per env step after ``--learning-starts`` uniform random steps, one torch thread, fp32. Each
@@ -78,16 +78,17 @@ BARE_SCRIPT = textwrap.dedent("""
 
 
 # A2C on CartPole-v1, the same work for both: 8 envs x 5 steps per update, separate 64-64
-# tanh MLPs for policy and value, RMSprop, no entropy or normalisation differences in cost.
+# tanh MLPs for policy and value, RMSprop, SB3's A2C defaults (no entropy bonus, no
+# normalisation), Gymnasium's CartPole-v1 in a synchronous vector env.
 SB3_A2C_SCRIPT = textwrap.dedent("""
     import json, sys, time
     import torch
     torch.set_num_threads(1)
     from stable_baselines3 import A2C
     from stable_baselines3.common.env_util import make_vec_env
-    steps = int(sys.argv[1])
-    env = make_vec_env("CartPole-v1", n_envs=8, seed=0)
-    model = A2C("MlpPolicy", env, n_steps=5, seed=0, device="cpu", verbose=0,
+    steps, seed = int(sys.argv[1]), int(sys.argv[2])
+    env = make_vec_env("CartPole-v1", n_envs=8, seed=seed)
+    model = A2C("MlpPolicy", env, n_steps=5, seed=seed, device="cpu", verbose=0,
                 policy_kwargs=dict(net_arch=dict(pi=[64, 64], vf=[64, 64])))
     t = time.perf_counter()
     model.learn(total_timesteps=steps)
@@ -95,10 +96,12 @@ SB3_A2C_SCRIPT = textwrap.dedent("""
 """)
 
 
-def drlzoo_a2c_run(steps: int, root: Path) -> dict:
+def drlzoo_a2c_run(steps: int, seed: int, root: Path) -> dict:
     run_dir = Path(tempfile.mkdtemp(prefix="speed_a2c_"))
-    run([sys.executable, "-m", "drlzoo.train", "algo=a2c", "env=CartPole",
+    run([sys.executable, "-m", "drlzoo.train", "algo=a2c", "env=CartPole", f"seed={seed}",
          f"total_steps={steps}", "algo.num_envs=8", "algo.n_steps=5",
+         # SB3's A2C defaults have no entropy bonus: the same loss, so both learn alike.
+         "algo.ent_coef=0.0",
          "algo.hidden_sizes=[64,64]", "threads=1", "device=cpu", "eval.every=0",
          "eval.episodes=1", "checkpoint.every=0", "log.progress=false",
          f"hydra.run.dir={run_dir}"], root)
@@ -106,21 +109,32 @@ def drlzoo_a2c_run(steps: int, root: Path) -> dict:
     return {"sps": steps / summary["wall_time_s"]}
 
 
-def a2c_report(steps: int, reps: int, root: Path) -> None:
-    """A2C side by side (alternating, medians); writes results/speed_a2c.md."""
+def a2c_report(steps: int, reps: int, seeds: list[int], root: Path) -> None:
+    """A2C side by side; writes results/speed_a2c.md.
+
+    How fast a CartPole run goes depends on how well it plays (every episode end costs a
+    reset and a log line, and a learning agent's episodes grow from ~20 to 500 steps), so
+    one rep is a run of each seed with each program, and a program's figure is the median
+    over reps of its summed-time steps/s over the seeds. Programs alternate within a rep.
+    """
     import stable_baselines3
 
     t0 = time.time()
-    ours, theirs = [], []
+    ours: list[float] = []
+    theirs: list[float] = []
     for rep in range(reps):
-        for prog in (["drlzoo", "sb3"] if rep % 2 == 0 else ["sb3", "drlzoo"]):
-            if prog == "drlzoo":
-                ours.append(drlzoo_a2c_run(steps, root)["sps"])
-            else:
-                theirs.append(last_json(run([sys.executable, "-c", SB3_A2C_SCRIPT,
-                                             str(steps)], root))["sps"])
-            print(f"a2c {prog} rep {rep}: {(ours if prog == 'drlzoo' else theirs)[-1]:.0f}",
-                  flush=True)
+        times = {"drlzoo": 0.0, "sb3": 0.0}
+        for seed in seeds:
+            for prog in (["drlzoo", "sb3"] if (rep + seed) % 2 == 0 else ["sb3", "drlzoo"]):
+                if prog == "drlzoo":
+                    sps = drlzoo_a2c_run(steps, seed, root)["sps"]
+                else:
+                    sps = last_json(run([sys.executable, "-c", SB3_A2C_SCRIPT, str(steps),
+                                         str(seed)], root))["sps"]
+                times[prog] += steps / sps
+                print(f"a2c {prog} rep {rep} seed {seed}: {sps:.0f} steps/s", flush=True)
+        ours.append(len(seeds) * steps / times["drlzoo"])
+        theirs.append(len(seeds) * steps / times["sb3"])
     ratio = statistics.median(ours) / statistics.median(theirs)
     lines = [
         f"# Speed: drlzoo A2C vs stable-baselines3 {stable_baselines3.__version__} A2C, "
@@ -128,13 +142,17 @@ def a2c_report(steps: int, reps: int, root: Path) -> None:
         "",
         f"- Command: `python benchmarks/speed.py {' '.join(sys.argv[1:])}`",
         f"- Machine: {machine()}",
-        f"- drlzoo commit: {git_commit()}; {(time.time() - t0) / 60:.1f} min",
-        f"- Each run: {steps} env steps, 8 envs x 5 steps per update, separate 64-64 policy "
-        f"and value MLPs, RMSprop, 1 torch thread, CPU; {reps} runs per program, "
-        "alternating; medians. drlzoo's time is its summary.json wall time (which also covers "
-        "a final 1-episode evaluation); SB3's is its learn() call.",
+        f"- drlzoo commit: {git_commit()}; finished {time.strftime('%Y-%m-%d %H:%M')}, "
+        f"{(time.time() - t0) / 60:.1f} min",
+        f"- Each run: {steps} env steps, 8 envs x 5 steps per update (Gymnasium CartPole-v1 "
+        "in a synchronous vector env for drlzoo, SB3's DummyVecEnv for SB3), separate 64-64 "
+        "tanh policy and value MLPs, RMSprop, SB3's A2C defaults (no entropy bonus), 1 torch "
+        f"thread, CPU. One rep = one run per seed {seeds} per program, alternating; a rep's "
+        f"figure is total steps / total time over the seeds; {reps} reps, medians. drlzoo's "
+        "time is its summary.json wall time (which also covers a final 1-episode "
+        "evaluation); SB3's is its learn() call.",
         "",
-        "| algo | drlzoo steps/s | SB3 steps/s | ratio | runs (drlzoo / SB3) |",
+        "| algo | drlzoo steps/s | SB3 steps/s | ratio | reps (drlzoo / SB3) |",
         "|---|---|---|---|---|",
         f"| a2c | {statistics.median(ours):.0f} | {statistics.median(theirs):.0f} | "
         f"**{ratio:.2f}x** | {[round(x) for x in ours]} / {[round(x) for x in theirs]} |",
@@ -182,10 +200,11 @@ def main() -> None:
     p.add_argument("--learning-starts", type=int, default=1000)
     p.add_argument("--reps", type=int, default=3, help="runs of each program, alternating")
     p.add_argument("--bare-updates", type=int, default=300)
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="A2C only")
     args = p.parse_args()
     root = Path(__file__).resolve().parent.parent
     if "a2c" in args.algos:  # the on-policy comparison has its own report
-        a2c_report(args.steps, args.reps, root)
+        a2c_report(args.steps, args.reps, args.seeds, root)
         args.algos = [a for a in args.algos if a != "a2c"]
         if not args.algos:
             return

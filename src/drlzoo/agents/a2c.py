@@ -61,10 +61,9 @@ class A2C(RolloutActor):
 
     def update(self, batch: RolloutBatch) -> dict[str, Tensor]:
         adv = self.advantages(batch)
-        dist = self.policy.distribution(batch.obs)
+        log_prob, entropy_per_sample = self.policy.log_prob_entropy(batch.obs, batch.actions)
         policy_loss, value_loss, entropy = a2c_losses(
-            dist.log_prob(batch.actions), dist.entropy(), self.value(batch.obs), adv,
-            batch.returns,
+            log_prob, entropy_per_sample, self.value(batch.obs), adv, batch.returns
         )
         loss = policy_loss + self.cfg.vf_coef * value_loss - self.cfg.ent_coef * entropy
         self.optimizer.zero_grad(set_to_none=True)

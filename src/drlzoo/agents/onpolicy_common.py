@@ -102,17 +102,20 @@ class RolloutActor:
         return sampled
 
     @torch.no_grad()
-    def step(self, obs: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor]:
-        """``(action, log pi(action|s), V(s), normalised s)`` for one step of every env."""
+    def step(self, obs: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        """``(action, log pi(action|s), normalised s)`` for one step of every env. The
+        values ``V(s)`` are not computed here: the loop asks for a whole rollout's at once
+        (``values(..., normalized=True)``), which is one forward pass instead of n_steps."""
         if self.obs_norm is not None:
             self.obs_norm.rms.update(obs)
         obs = self._normalized(obs)
         action, log_prob = self.policy.sample_with_log_prob(obs, self.generator)
-        return action, log_prob, self.value(obs), obs
+        return action, log_prob, obs
 
     @torch.no_grad()
-    def values(self, obs: Tensor) -> Tensor:
-        out: Tensor = self.value(self._normalized(obs))
+    def values(self, obs: Tensor, normalized: bool = False) -> Tensor:
+        """``V(s)``; ``normalized=True`` when ``obs`` is already normalised (as stored)."""
+        out: Tensor = self.value(obs if normalized else self._normalized(obs))
         return out
 
     def advantages(self, batch: RolloutBatch) -> Tensor:

@@ -103,12 +103,14 @@ def gae(
     # termination (NaN, inf) must not leak into the estimate through 0 * NaN.
     bootstrap = torch.where(term, torch.zeros_like(next_values), next_values)
     deltas = rewards + gamma * bootstrap - values
+    # The next stored step belongs to a new episode after termination *and* truncation, so
+    # its advantage must not flow back across the boundary: a factor 0 there. (A product is
+    # safe here: the running sum is finite, the NaN-prone bootstrap was masked above.)
+    carry = (~end).to(deltas.dtype) * (gamma * lam)
     advantages = torch.empty_like(deltas)
     running = torch.zeros_like(deltas[0])
-    for t in reversed(range(shape[0])):
-        # The next stored step belongs to a new episode after termination *and* truncation,
-        # so its advantage must not flow back across the boundary.
-        running = deltas[t] + torch.where(end[t], torch.zeros_like(running), gamma * lam * running)
+    for t in range(shape[0] - 1, -1, -1):
+        running = deltas[t] + carry[t] * running
         advantages[t] = running
     return advantages
 
@@ -141,20 +143,35 @@ class RolloutBuffer:
         self.obs = zeros(obs_dtype, *self.obs_shape)
         self.actions = zeros(action_dtype, *self.action_shape)
         self.log_probs = zeros(torch.float32)
-        self.rewards = zeros(torch.float32)
         self.values = zeros(torch.float32)
-        self.terminated = zeros(torch.bool)
-        self.truncated = zeros(torch.bool)
         self.final_values = zeros(torch.float32)  # V(true final obs), where has_final
-        self.has_final = zeros(torch.bool)
-        self.valid = zeros(torch.bool)  # False at NEXT_STEP autoreset steps: no transition
         self.advantages = zeros(torch.float32)
         self.returns = zeros(torch.float32)
+        # What the envs return (rewards, flags) and the flags derived from them are written
+        # into numpy arrays -- a slice assignment per step, where a tensor copy costs more
+        # than the env step -- and reach ``device`` once per rollout. On the CPU the tensors
+        # below share memory with those arrays, so nothing is copied at all.
+        host = {
+            "rewards": torch.zeros(shape, dtype=torch.float32),
+            "terminated": torch.zeros(shape, dtype=torch.bool),
+            "truncated": torch.zeros(shape, dtype=torch.bool),
+            "has_final": torch.zeros(shape, dtype=torch.bool),
+            # False at NEXT_STEP autoreset steps: no transition.
+            "valid": torch.zeros(shape, dtype=torch.bool),
+        }
+        self._np = {k: v.numpy() for k, v in host.items()}
+        self._host = host
+        on_cpu = self.device.type == "cpu"
+        dev_t = {k: v if on_cpu else v.to(dev) for k, v in host.items()}
+        self.rewards, self.terminated, self.truncated = (
+            dev_t["rewards"], dev_t["terminated"], dev_t["truncated"])
+        self.has_final, self.valid = dev_t["has_final"], dev_t["valid"]
         # Envs whose last step ended an episode: under NEXT_STEP their next step is an
         # autoreset step. Survives reset(), because episodes straddle rollouts.
-        self._ended = torch.zeros(num_envs, dtype=torch.bool, device=dev)
+        self._ended = np.zeros(num_envs, dtype=bool)
         self.pos = 0  # next step to write
         self._computed = False
+        self._values_missing = False  # some step was added with values=None
 
     def __len__(self) -> int:
         """Steps stored so far (each holds ``num_envs`` slots)."""
@@ -170,19 +187,27 @@ class RolloutBuffer:
         autoreset step."""
         self.pos = 0
         self._computed = False
+        self._values_missing = False
         if fresh_episodes:
-            self._ended.zero_()
+            self._ended[:] = False
 
     def _per_env(self, x: ArrayLike, name: str) -> Tensor:
-        """One value per env, as a ``(num_envs,)`` tensor on ``device``."""
-        t = torch.as_tensor(x, device=self.device).detach()
+        """One value per env, as a ``(num_envs,)`` tensor (``copy_`` moves it to ``device``)."""
+        t = x.detach() if isinstance(x, Tensor) else torch.as_tensor(x)
         # (N,), (N, 1) from a critic head, or a scalar when num_envs == 1 (A3C's single env).
         if t.numel() != self.num_envs:
             raise ValueError(f"{name}: expected {self.num_envs} values, got shape {tuple(t.shape)}")
         return t.reshape(self.num_envs)
 
+    def _per_env_np(self, x: ArrayLike, name: str) -> np.ndarray:
+        """One value per env, as a ``(num_envs,)`` numpy array (env-side fields)."""
+        a = x.detach().cpu().numpy() if isinstance(x, Tensor) else np.asarray(x)
+        if a.size != self.num_envs:
+            raise ValueError(f"{name}: expected {self.num_envs} values, got shape {a.shape}")
+        return a.reshape(self.num_envs)
+
     def _batched(self, x: ArrayLike, name: str, item_shape: tuple[int, ...]) -> Tensor:
-        t = torch.as_tensor(x, device=self.device).detach()
+        t = x.detach() if isinstance(x, Tensor) else torch.as_tensor(x)
         want = (self.num_envs, *item_shape)
         if t.shape == want:
             return t
@@ -197,7 +222,7 @@ class RolloutBuffer:
         actions: ArrayLike,
         log_probs: ArrayLike,
         rewards: ArrayLike,
-        values: ArrayLike,
+        values: ArrayLike | None,
         terminated: ArrayLike,
         truncated: ArrayLike,
         final_values: ArrayLike | None = None,
@@ -205,39 +230,59 @@ class RolloutBuffer:
         """Store one step of every env: ``obs`` the policy acted on, its ``actions``,
         ``log_probs`` and ``values = V(obs)``; ``rewards``, ``terminated`` and ``truncated``
         as ``envs.step(actions)`` returned them. ``final_values[i] = V(true final obs)``
-        where ``truncated[i]`` (required unless the autoreset mode is NEXT_STEP)."""
+        where ``truncated[i]`` (required unless the autoreset mode is NEXT_STEP).
+
+        ``values=None`` defers them: ``set_values`` then gives those of every stored step in
+        one batch (one forward pass per rollout instead of one per step; the parameters do
+        not change while a rollout is collected, so the numbers are the same)."""
         if self.pos == self.n_steps:
             raise RuntimeError(f"rollout is full ({self.n_steps} steps): call reset() first")
-        t = self.pos
-        term = self._per_env(terminated, "terminated").bool()
-        trunc = self._per_env(truncated, "truncated").bool()
+        t, np_ = self.pos, self._np
+        term = self._per_env_np(terminated, "terminated").astype(bool, copy=False)
+        trunc = self._per_env_np(truncated, "truncated").astype(bool, copy=False)
         self.obs[t].copy_(self._batched(obs, "obs", self.obs_shape))
         self.actions[t].copy_(self._batched(actions, "actions", self.action_shape))
         self.log_probs[t].copy_(self._per_env(log_probs, "log_probs"))
-        self.rewards[t].copy_(self._per_env(rewards, "rewards"))
-        self.values[t].copy_(self._per_env(values, "values"))
-        self.terminated[t].copy_(term)
-        self.truncated[t].copy_(trunc)
+        if values is None:
+            self._values_missing = True
+        else:
+            self.values[t].copy_(self._per_env(values, "values"))
+        np_["rewards"][t] = self._per_env_np(rewards, "rewards")
+        np_["terminated"][t] = term
+        np_["truncated"][t] = trunc
         if final_values is not None:
             self.final_values[t].copy_(self._per_env(final_values, "final_values"))
-            self.has_final[t].copy_(trunc)
+            np_["has_final"][t] = trunc
         else:
             # Under NEXT_STEP the next stored value is V(final obs) (module doc); otherwise
             # it is the value of a reset observation, which would bootstrap the wrong episode.
-            if self.autoreset_mode != AutoresetMode.NEXT_STEP and bool(trunc.any()):
+            if self.autoreset_mode != AutoresetMode.NEXT_STEP and trunc.any():
                 raise ValueError(
                     "truncated envs need final_values = V(infos['final_obs']) "
                     f"with autoreset mode {self.autoreset_mode.value}"
                 )
-            self.has_final[t].zero_()
+            np_["has_final"][t] = False
         if self.autoreset_mode == AutoresetMode.NEXT_STEP:
             # The step after an episode end only reset the env: not a transition.
-            self.valid[t].copy_(~self._ended)
-            self._ended.copy_(term | trunc)
+            np_["valid"][t] = ~self._ended
+            self._ended[:] = term | trunc
         else:
-            self.valid[t].fill_(True)
+            np_["valid"][t] = True
         self.pos += 1
         self._computed = False
+
+    def stored_obs(self) -> Tensor:
+        """The observations of the stored steps, flattened time-major: ``(pos * num_envs,
+        *obs_shape)`` (a view)."""
+        return self.obs[: self.pos].reshape(self.pos * self.num_envs, *self.obs_shape)
+
+    def set_values(self, values: Tensor) -> None:
+        """``V(obs)`` of every stored step, in ``stored_obs`` order (see ``add``)."""
+        n = self.pos * self.num_envs
+        if values.numel() != n:
+            raise ValueError(f"set_values: expected {n} values, got shape {tuple(values.shape)}")
+        self.values[: self.pos].copy_(values.detach().reshape(self.pos, self.num_envs))
+        self._values_missing = False
 
     def compute_returns_and_advantages(
         self, last_values: ArrayLike, gamma: float, gae_lambda: float
@@ -247,7 +292,12 @@ class RolloutBuffer:
         that just ended: its final observation; ignored where it terminated)."""
         if self.pos == 0:
             raise RuntimeError("no steps stored: nothing to compute")
+        if self._values_missing:
+            raise RuntimeError("steps were added with values=None: call set_values() first")
         n = self.pos
+        if self.device.type != "cpu":  # the env-side fields' one transfer per rollout
+            for name, host in self._host.items():
+                getattr(self, name)[:n].copy_(host[:n], non_blocking=True)
         values = self.values[:n]
         last = self._per_env(last_values, "last_values").to(values.dtype)
         next_values = torch.cat([values[1:], last.unsqueeze(0)])
@@ -271,7 +321,7 @@ class RolloutBuffer:
     @property
     def num_valid(self) -> int:
         """Real transitions among the stored steps (autoreset slots excluded)."""
-        return int(self.valid[: self.pos].sum())
+        return int(self._np["valid"][: self.pos].sum())
 
     def _valid_indices(self) -> Tensor:
         if not self._computed:

@@ -87,14 +87,15 @@ class OnPolicyLoop(LoopBase):
 
     # -- the loop ------------------------------------------------------------------------------
     def collect(self, obs: np.ndarray, ep_return: np.ndarray, ep_length: np.ndarray) -> np.ndarray:
-        """One rollout of ``n_steps`` steps of every env into ``self.rollout``; the last one
-        is shortened so the run stops at ``total_steps`` (rounded up to whole vector steps)."""
+        """One rollout of ``n_steps`` steps of every env into ``self.rollout``, values
+        included; the last one is shortened so the run stops at ``total_steps`` (rounded up
+        to whole vector steps)."""
         s, agent, envs, device = self.state, self.agent, self.envs, self.device
         n = envs.num_envs
         left = -(-(self.cfg.total_steps - s.step) // n)  # ceil division
         for _ in range(min(self.cfg.algo.n_steps, left)):
             obs_t = batch_tensor(obs, device)
-            action, log_prob, value, obs_t = agent.step(obs_t)  # obs_t: as the policy saw it
+            action, log_prob, obs_t = agent.step(obs_t)  # obs_t: as the policy saw it
             env_action = action.cpu().numpy()
             if self._clip:
                 env_action = np.clip(env_action, -1.0, 1.0)
@@ -108,7 +109,7 @@ class OnPolicyLoop(LoopBase):
             train_reward = reward if self.reward_scaler is None else self.reward_scaler(
                 torch.as_tensor(reward), torch.as_tensor(terminated | truncated)
             )
-            self.rollout.add(obs_t, action, log_prob, train_reward, value, terminated, truncated,
+            self.rollout.add(obs_t, action, log_prob, train_reward, None, terminated, truncated,
                              final_values)
             s.step += n
             ep_return += reward
@@ -121,6 +122,8 @@ class OnPolicyLoop(LoopBase):
                 self.logger.postfix(ret=float(ep_return[i]))
                 ep_return[i], ep_length[i] = 0.0, 0
             obs = next_obs
+        # V(s_t) of the whole rollout in one batch (the policy did not change meanwhile).
+        self.rollout.set_values(agent.values(self.rollout.stored_obs(), normalized=True))
         return obs
 
     def run(self) -> LoopState:

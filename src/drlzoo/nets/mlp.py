@@ -5,7 +5,23 @@ from __future__ import annotations
 import itertools
 from collections.abc import Sequence
 
-from torch import nn
+from torch import Tensor, nn
+
+
+class MLP(nn.Sequential):
+    """An ``nn.Sequential`` whose forward calls each layer's ``forward`` directly.
+
+    ``Module.__call__`` (hook dispatch) costs a few microseconds per layer, which on the
+    small batches of acting -- one vector-env step, one SAC/TD3 action -- is as much as the
+    layer's arithmetic. The layers, parameters and state-dict keys are those of
+    ``nn.Sequential``; only hooks registered on the *layers* are not run (register them on
+    the MLP itself).
+    """
+
+    def forward(self, x: Tensor) -> Tensor:
+        for layer in self._modules.values():
+            x = layer.forward(x)
+        return x
 
 
 def mlp(
@@ -14,7 +30,7 @@ def mlp(
     hidden_sizes: Sequence[int],
     activation: type[nn.Module] = nn.ReLU,
     output_activation: type[nn.Module] | None = None,
-) -> nn.Sequential:
+) -> MLP:
     """``in -> [Linear, activation] * len(hidden_sizes) -> Linear -> output_activation``."""
     layers: list[nn.Module] = []
     sizes = [in_dim, *hidden_sizes]
@@ -23,7 +39,7 @@ def mlp(
     layers.append(nn.Linear(sizes[-1], out_dim))
     if output_activation is not None:
         layers.append(output_activation())
-    return nn.Sequential(*layers)
+    return MLP(*layers)
 
 
 def orthogonal_init(net: nn.Module, hidden_gain: float, out_gain: float) -> None:

@@ -23,6 +23,7 @@ from torch.distributions import Categorical, Distribution, Independent, Normal
 from drlzoo.nets.mlp import mlp
 
 _LOG_2PI = math.log(2 * math.pi)
+_LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))
 
 
 class CategoricalPolicy(nn.Module):
@@ -43,6 +44,13 @@ class CategoricalPolicy(nn.Module):
         logp = torch.log_softmax(self.logits(obs), dim=-1)
         action = torch.multinomial(logp.exp(), 1, generator=generator)
         return action.squeeze(-1), logp.gather(-1, action).squeeze(-1)
+
+    def log_prob_entropy(self, obs: Tensor, actions: Tensor) -> tuple[Tensor, Tensor]:
+        """``(log pi(a|s), H[pi(.|s)])`` per sample, the update's hot path:
+        ``H = -sum_a pi(a|s) log pi(a|s)``."""
+        logp = torch.log_softmax(self.logits(obs), dim=-1)
+        log_prob = logp.gather(-1, actions.long().unsqueeze(-1)).squeeze(-1)
+        return log_prob, -(logp.exp() * logp).sum(-1)
 
     def sample(self, dist: Distribution, generator: torch.Generator | None) -> Tensor:
         assert isinstance(dist, Categorical)
@@ -75,6 +83,19 @@ class DiagGaussianPolicy(nn.Module):
         action = mean + self.log_std.exp() * eps
         logp = -(0.5 * eps.pow(2) + self.log_std).sum(-1) - 0.5 * mean.shape[-1] * _LOG_2PI
         return action, logp
+
+    def log_prob_entropy(self, obs: Tensor, actions: Tensor) -> tuple[Tensor, Tensor]:
+        """``(log pi(a|s), H[pi(.|s)])`` per sample, the update's hot path:
+        ``log pi = -sum_i ((a_i - mu_i)^2 / (2 sigma_i^2) + log sigma_i) - d/2 log(2 pi)``,
+        ``H = sum_i (1/2 + 1/2 log(2 pi) + log sigma_i)`` (the same for every state)."""
+        mean = self.mean(obs)
+        # The same operations, in the same order, as torch.distributions.Normal (so results
+        # are bit-identical to ``distribution``), without building the objects.
+        # (Even the entropy's own log: sharing one would change the gradient's rounding.)
+        scale = self.log_std.exp().expand_as(mean)
+        log_prob = -((actions - mean) ** 2) / (2 * scale**2) - scale.log() - _LOG_SQRT_2PI
+        entropy = 0.5 + 0.5 * math.log(2 * math.pi) + torch.log(scale)
+        return log_prob.sum(-1), entropy.sum(-1)
 
     def sample(self, dist: Distribution, generator: torch.Generator | None) -> Tensor:
         assert isinstance(dist, Independent) and isinstance(dist.base_dist, Normal)
