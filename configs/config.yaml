@@ -29,8 +29,17 @@ hydra:
   output_subdir: null
   job:
     chdir: false
+    config:
+      override_dirname:
+        # Sweep run dirs are <Env>/<algo>/[<settings>/]seed<k>, so TensorBoard (and
+        # drlzoo.plot) group jobs by env, algo and setting, the seed innermost. Keys that do
+        # not change what is learned stay out of the name (sweeping them would put two jobs
+        # in one dir, which the trainer refuses: the configs differ).
+        exclude_keys: [algo, env, seed, sweep, threads, device, resume, log.progress,
+                       log.every, eval.every, eval.episodes, checkpoint.every,
+                       checkpoint.buffer]
   run:
     dir: runs/${env_name:${env.id}}/${algo.name}/${now:%Y-%m-%d_%H-%M-%S}_seed${seed}
   sweep:
     dir: runs/multirun/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${env_name:${env.id}}/${algo.name}/${hydra.job.num}_seed${seed}
+    subdir: ${env_name:${env.id}}/${algo.name}/${sweep_variant:${hydra.job.override_dirname}}seed${seed}

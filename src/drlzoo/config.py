@@ -79,12 +79,21 @@ def env_short_name(env_id: str) -> str:
     return re.sub(r"-v\d+$", "", name)
 
 
+def sweep_variant(override_dirname: str) -> str:
+    """The run-dir level of a multirun job's own settings: ``algo.lr=0.001,algo.tau=0.01/``
+    (Hydra's ``override_dirname``, algo/env/seed and runtime keys excluded, see
+    configs/config.yaml), or nothing when the job differs from the defaults only in those."""
+    return f"{override_dirname}/" if override_dirname else ""
+
+
 def register_configs() -> None:
     """Store the schemas in Hydra's ConfigStore (idempotent)."""
     from drlzoo.agents import ALGOS  # local import: config must not pull agents at import time
 
     if not OmegaConf.has_resolver("env_name"):
         OmegaConf.register_new_resolver("env_name", env_short_name)
+    if not OmegaConf.has_resolver("sweep_variant"):
+        OmegaConf.register_new_resolver("sweep_variant", sweep_variant)
     cs = ConfigStore.instance()
     cs.store(name="drlzoo_schema", node=TrainConfig)
     for name, spec in ALGOS.items():

@@ -1,17 +1,25 @@
-"""``python -m drlzoo.evaluate run=<run dir> episodes=N``: load a run's checkpoint and report
-the mean ± std return over N deterministic episodes.
+"""``python -m drlzoo.evaluate run=<run dir> episodes=N [video=true]``: load a run's checkpoint
+and report the mean ± std return over N deterministic episodes.
 
 Arguments are ``key=value`` like the trainer's: ``run`` (required), ``episodes`` (10),
 ``seed`` (evaluation env seed, default: the run's seed + 20000), ``device`` (cpu),
-``checkpoint`` (a path, default ``<run>/checkpoints/last.pt``).
+``checkpoint`` (a path, default ``<run>/checkpoints/last.pt``), ``video`` (false; true
+records every episode as an MP4, ``<run>/videos/<YYYY-mm-dd_HH-MM-SS>/eval-episode-<i>.mp4``,
+with Gymnasium's ``RecordVideo``; needs ``moviepy``; on Linux MuJoCo then renders headless
+with ``MUJOCO_GL=egl`` unless ``MUJOCO_GL`` is set).
 """
 
 from __future__ import annotations
 
+import os
 import sys
+import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
+import gymnasium as gym
+import numpy as np
 import torch
 from omegaconf import MISSING, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
@@ -31,6 +39,20 @@ class EvaluateConfig:
     seed: int | None = None
     device: str = "cpu"
     checkpoint: str | None = None
+    video: bool = False  # record every episode as an MP4 under <run>/videos/<timestamp>/
+
+
+@dataclass
+class EvaluateResult:
+    mean: float
+    std: float
+    episodes: int
+    video_dir: Path | None = None  # where the MP4s are (video=true)
+
+
+# The Atari 2600 draws 60 frames per second; one agent step spans frame_skip of them.
+ATARI_FRAMES_PER_SECOND = 60
+VIDEO_PREFIX = "eval"
 
 
 def parse_args(argv: list[str]) -> EvaluateConfig:
@@ -48,8 +70,78 @@ def parse_args(argv: list[str]) -> EvaluateConfig:
     return cfg
 
 
-def evaluate(args: EvaluateConfig) -> tuple[float, float, int]:
-    """Returns ``(mean, std, episodes)`` of the checkpoint's deterministic policy."""
+def _check_video_dependency() -> None:
+    """RecordVideo writes its MP4s with moviepy, and only imports it at the end of the first
+    episode; fail before any episode runs instead."""
+    try:
+        import moviepy.video.io.ImageSequenceClip  # noqa: F401
+    except ImportError as e:
+        raise DrlzooError(
+            f"video=true needs moviepy ({e}): pip install 'drlzoo[video]' "
+            "(or: pip install moviepy)"
+        ) from None
+
+
+def new_video_dir(run_dir: Path) -> Path:
+    """A fresh ``<run>/videos/<YYYY-mm-dd_HH-MM-SS>[_<k>]/``, created here (``mkdir`` without
+    ``exist_ok``) so that a second evaluation, even one in the same second, never overwrites
+    the videos of a first."""
+    base = run_dir / "videos" / time.strftime("%Y-%m-%d_%H-%M-%S")
+    base.parent.mkdir(parents=True, exist_ok=True)
+    for k in range(1, 1000):
+        path = base if k == 1 else base.with_name(f"{base.name}_{k}")
+        try:
+            path.mkdir()
+            return path
+        except FileExistsError:
+            continue
+    raise DrlzooError(f"cannot create a new video dir next to {base}")
+
+
+def real_time_fps(env: gym.Env) -> int | None:
+    """Frames per second for real-time playback, where the env's ``render_fps`` is not it:
+    our Atari envs skip frames in ``AtariPreprocessing`` (one video frame per agent step),
+    while ALE's metadata describes the emulator's own frames. None: use ``render_fps``
+    (MuJoCo's is 1 / dt, one frame per env step)."""
+    e: gym.Env = env
+    while isinstance(e, gym.Wrapper):
+        if isinstance(e, gym.wrappers.AtariPreprocessing):
+            return max(1, ATARI_FRAMES_PER_SECOND // e.frame_skip)
+        e = e.env
+    return None
+
+
+def record_video(env: gym.Env, env_id: str, folder: Path, seed: int) -> gym.Env:
+    """Wrap an ``rgb_array`` env in ``RecordVideo`` (every episode) after one test frame, so
+    that an env or a machine that cannot render fails here, with one line, not mid-episode.
+    The test reset is seeded like the first evaluation episode, which reseeds it again, so
+    the episodes are the same as without video."""
+    if env.render_mode != "rgb_array":
+        raise DrlzooError(f"video=true: {env_id} does not render rgb_array frames")
+    try:
+        env.reset(seed=seed)
+        frame = env.render()
+    except Exception as e:  # GL context, missing libraries, an env's own render bug
+        hint = ""
+        if "mujoco" in sys.modules:
+            hint = (f" (MUJOCO_GL={os.environ.get('MUJOCO_GL')}; headless machines need "
+                    "MUJOCO_GL=egl, or osmesa for software rendering)")
+        first = (str(e).splitlines() or [""])[0]
+        raise DrlzooError(f"video=true: cannot render {env_id}: "
+                          f"{type(e).__name__}: {first}{hint}") from None
+    if not (isinstance(frame, np.ndarray) and frame.ndim == 3):
+        raise DrlzooError(f"video=true: {env_id}'s render() gave no RGB frame ({type(frame)})")
+    with warnings.catch_warnings():
+        # new_video_dir made the folder (so no other evaluation takes it); it is empty.
+        warnings.filterwarnings("ignore", message=".*Overwriting existing videos")
+        return gym.wrappers.RecordVideo(
+            env, str(folder), episode_trigger=lambda _: True, name_prefix=VIDEO_PREFIX,
+            fps=real_time_fps(env),
+        )
+
+
+def evaluate(args: EvaluateConfig) -> EvaluateResult:
+    """Mean and std return of the checkpoint's deterministic policy (and its videos)."""
     run_dir = Path(args.run)
     path = Path(args.checkpoint) if args.checkpoint else checkpoint_path(run_dir)
     if not run_dir.is_dir() and args.checkpoint is None:
@@ -57,24 +149,48 @@ def evaluate(args: EvaluateConfig) -> tuple[float, float, int]:
     state = load_checkpoint(path, map_location=args.device)
     tc = load_train_config(state["config"])
     device = torch.device(args.device)
-    env = make_env(tc.env, tc.seed + 20_000 if args.seed is None else args.seed, training=False)
-    agent = build_agent(tc.algo, env.observation_space, env.action_space, device, tc.seed,
-                        tc.env.id)
-    agent.load_state_dict(state["agent"])
     seed = tc.seed + 20_000 if args.seed is None else args.seed
-    returns = run_episodes(agent, env, args.episodes, device, seed=seed)
-    env.close()
-    return float(returns.mean()), float(returns.std()), args.episodes
+    if args.video:
+        _check_video_dependency()
+        if sys.platform.startswith("linux"):
+            # MuJoCo reads MUJOCO_GL when it is imported (make_env imports it): without a
+            # display only EGL (GPU or Mesa) or OSMesa can render, and EGL is the fast one.
+            # macOS and Windows have no EGL backend (MuJoCo refuses the value there).
+            os.environ.setdefault("MUJOCO_GL", "egl")
+    try:
+        env = make_env(tc.env, seed, render_mode="rgb_array" if args.video else None,
+                       training=False)
+    except RuntimeError as e:
+        if "MUJOCO_GL" not in str(e):
+            raise
+        raise DrlzooError(str(e)) from None  # MuJoCo's own check of the variable, one line
+    video_dir = None
+    try:
+        if args.video:
+            video_dir = new_video_dir(run_dir)
+            env = record_video(env, tc.env.id, video_dir, seed)
+        agent = build_agent(tc.algo, env.observation_space, env.action_space, device, tc.seed,
+                            tc.env.id)
+        agent.load_state_dict(state["agent"])
+        returns = run_episodes(agent, env, args.episodes, device, seed=seed)
+    finally:
+        env.close()  # RecordVideo writes the last episode's MP4 here
+        if video_dir is not None and not any(video_dir.iterdir()):
+            video_dir.rmdir()  # refused before the first episode: leave no empty folder
+    return EvaluateResult(float(returns.mean()), float(returns.std()), args.episodes, video_dir)
 
 
 def main(argv: list[str] | None = None) -> None:
     try:
         args = parse_args(sys.argv[1:] if argv is None else argv)
-        mean, std, n = evaluate(args)
+        result = evaluate(args)
     except DrlzooError as e:
         print(f"drlzoo: error: {e}", file=sys.stderr)
         sys.exit(2)
-    print(f"return: {mean:.2f} ± {std:.2f} over {n} deterministic episodes ({args.run})")
+    print(f"return: {result.mean:.2f} ± {result.std:.2f} over {result.episodes} deterministic "
+          f"episodes ({args.run})")
+    if result.video_dir is not None:
+        print(f"videos: {result.video_dir} ({result.episodes} MP4s, {VIDEO_PREFIX}-episode-*)")
 
 
 if __name__ == "__main__":

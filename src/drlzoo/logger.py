@@ -1,4 +1,5 @@
-"""Run logging: TensorBoard scalars (x axis = env steps), a console progress bar, summary.json.
+"""Run logging: TensorBoard scalars (x axis = env steps) and hyperparameters (the HParams
+tab), a console progress bar, summary.json.
 
 The python log file is Hydra's ``<run dir>/train.log``; this module adds the rest.
 """
@@ -7,15 +8,45 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import os
 import sys
 from pathlib import Path
 from typing import Any
 
 from torch.utils.tensorboard import SummaryWriter
+from torch.utils.tensorboard.summary import hparams as hparams_summaries
 from tqdm import tqdm
 
+from drlzoo.resume import flatten
+
 log = logging.getLogger("drlzoo")
+
+# Config keys that say where and how a run is executed or recorded, not what it computes:
+# they are not hyperparameters, and would only add constant columns to the HParams tab.
+NON_HPARAM_KEYS = ("threads", "device", "log", "resume", "checkpoint")
+
+HParamValue = int | float | str
+
+
+def hparam_values(config: dict[str, Any]) -> dict[str, HParamValue]:
+    """The resolved config as TensorBoard hyperparameters: dotted keys (``algo.gamma``,
+    ``env.id``, ``seed``...) with int, float or str values, as the HParams plugin takes them.
+    Booleans become ``"true"``/``"false"``, as on the command line (torch's ``hparams``
+    would store them as the numbers 1.0/0.0, since a bool is an int); lists
+    (``algo.hidden_sizes``) become their string ``[256, 256]``. None, empty lists/dicts and
+    the runtime keys of ``NON_HPARAM_KEYS`` are left out."""
+    out: dict[str, HParamValue] = {}
+    for key, value in flatten(config).items():
+        if key.split(".", 1)[0] in NON_HPARAM_KEYS or value is None or value in ([], {}):
+            continue
+        if isinstance(value, bool):
+            out[key] = "true" if value else "false"
+        elif isinstance(value, int | float | str):
+            out[key] = value
+        else:
+            out[key] = str(value)
+    return out
 
 
 class RunLogger:
@@ -43,6 +74,30 @@ class RunLogger:
     def scalars(self, values: dict[str, float], step: int) -> None:
         for tag, value in values.items():
             self.writer.add_scalar(tag, value, step)
+
+    def hparams(self, config: dict[str, Any], metrics: dict[str, float], step: int) -> None:
+        """Record the run's hyperparameters (``hparam_values(config)``) and its final
+        ``metrics`` (scalars at ``step``) for TensorBoard's HParams tab, which compares the
+        runs of a sweep. Non-finite metrics (no evaluation happened) are left out.
+
+        The summaries go into this run's own event files: ``SummaryWriter.add_hparams``
+        would write them into a new timestamped sub-run, a second run per run in TensorBoard.
+        Only the session start/end summaries are written, not the "experiment" one (which
+        lists the columns): TensorBoard takes the experiment from one arbitrary run when any
+        run has one, so in a sweep over ``algo=td3,sac`` the keys of one algorithm would be
+        missing; without it TensorBoard builds the columns from every run's hyperparameters
+        (and offers each run's scalars as metrics).
+
+        Written once per process: TensorBoard keeps the first summary of a tag in a run, so
+        after a resume the HParams tab shows the hyperparameters the run started with (only
+        ``total_steps`` may differ) and the metric scalars of the latest process.
+        """
+        finite = {tag: float(v) for tag, v in metrics.items() if math.isfinite(v)}
+        _experiment, start, end = hparams_summaries(hparam_values(config), finite)
+        writer = self.writer._get_file_writer()  # as add_hparams does, minus the sub-run
+        writer.add_summary(start, step)
+        writer.add_summary(end, step)
+        self.scalars(finite, step)
 
     def advance_to(self, step: int) -> None:
         self.bar.update(step - int(self.bar.n))

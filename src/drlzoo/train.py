@@ -246,6 +246,14 @@ def train(cfg: DictConfig, run_dir: Path, explicit: set[str] | None = None) -> d
     except RunFailedError as e:
         error = e
     finally:
+        if status != "failed":  # completed or interrupted: after the final evaluation
+            try:
+                logger.hparams(container, {
+                    "hparams/final_eval_return": loop.state.last_eval_mean,
+                    "hparams/best_eval_return": loop.state.best_eval_mean,
+                }, loop.state.step)
+            except Exception as e:  # a TensorBoard record must never fail a finished run
+                log.warning("could not write the TensorBoard hparams: %s", e)
         logger.close()
         s = loop.state
         try:
@@ -428,6 +436,10 @@ def _app(cfg: DictConfig) -> float:
             if run_dir.is_dir() and run_dir.resolve() != hydra_dir.resolve():
                 _move_log_file(run_dir)
                 _remove_if_empty(hydra_dir)
+        if hydra_cfg.mode == RunMode.MULTIRUN and cfg.threads == "auto":
+            # Parallel jobs (joblib, Ray, several per SLURM node) would each start one torch
+            # thread per core and fight over them: one each, unless threads= says otherwise.
+            torch.set_num_threads(1)
         summary = train(cfg, run_dir, explicit)
     except DrlzooError as e:
         print(f"drlzoo: error: {e}", file=sys.stderr)

@@ -12,6 +12,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.envs.registration import load_env_creator
 
 from drlzoo.envs.atari import atari_make_kwargs, is_atari, register_atari_envs, wrap_atari
 from drlzoo.errors import ConfigError
@@ -38,10 +39,26 @@ def _check_registered(env_id: str) -> None:
     )
 
 
+def _check_render_mode(env_id: str, render_mode: str) -> None:
+    """Refuse a render mode the env's class does not declare in its metadata: ``gym.make``
+    only warns, and the env then fails at its first ``render()``. An entry point without
+    metadata declares nothing, so it is let through (``gym.make`` does the same)."""
+    entry_point = gym.spec(env_id).entry_point
+    creator = load_env_creator(entry_point) if isinstance(entry_point, str) else entry_point
+    modes = getattr(creator, "metadata", {}).get("render_modes")
+    if modes is not None and render_mode not in modes:
+        raise ConfigError(
+            f"env.id={env_id!r} cannot render with render_mode={render_mode!r} "
+            f"(its render modes: {', '.join(modes) or 'none'})"
+        )
+
+
 def make_env(
     env_cfg: Any, seed: int, render_mode: str | None = None, training: bool = True
 ) -> gym.Env:
     """Build, wrap and seed one environment. ``seed`` seeds its first reset and its spaces.
+    ``render_mode`` (e.g. ``"rgb_array"`` for ``drlzoo.evaluate video=true``) is passed to
+    ``gym.make``; training envs leave it None.
 
     Atari ids (``ALE/<Game>-v5``) get the DQN preprocessing of ``envs/atari.py``;
     ``training=False`` (evaluation envs) leaves out episodic life and reward clipping, so
@@ -58,6 +75,7 @@ def make_env(
     if env_cfg.max_episode_steps is not None and not atari:
         kwargs["max_episode_steps"] = env_cfg.max_episode_steps
     if render_mode is not None:
+        _check_render_mode(env_cfg.id, render_mode)
         kwargs["render_mode"] = render_mode
     try:
         env = gym.make(env_cfg.id, **kwargs)
