@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from tensorboard.compat.proto.summary_pb2 import Summary
 from torch.utils.tensorboard import SummaryWriter
 from torch.utils.tensorboard.summary import hparams as hparams_summaries
 from tqdm import tqdm
@@ -72,8 +73,11 @@ class RunLogger:
         self._postfix: dict[str, str] = {}
 
     def scalars(self, values: dict[str, float], step: int) -> None:
-        for tag, value in values.items():
-            self.writer.add_scalar(tag, value, step)
+        """All ``values`` at ``step`` as one TensorBoard event: what ``add_scalar`` writes
+        per tag (a ``simple_value``), at a fraction of its cost when called per episode."""
+        summary = Summary(value=[Summary.Value(tag=tag, simple_value=float(value))
+                                 for tag, value in values.items()])
+        self.writer._get_file_writer().add_summary(summary, step)
 
     def hparams(self, config: dict[str, Any], metrics: dict[str, float], step: int) -> None:
         """Record the run's hyperparameters (``hparam_values(config)``) and its final

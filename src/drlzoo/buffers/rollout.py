@@ -107,12 +107,15 @@ def gae(
     # its advantage must not flow back across the boundary: a factor 0 there. (A product is
     # safe here: the running sum is finite, the NaN-prone bootstrap was masked above.)
     carry = (~end).to(deltas.dtype) * (gamma * lam)
-    advantages = torch.empty_like(deltas)
+    # Views made once (``unbind``) and one stack at the end: on a rollout of a few steps the
+    # per-op overhead, not the arithmetic, is the cost. (Not addcmul: its rounding differs.)
     running = torch.zeros_like(deltas[0])
-    for t in range(shape[0] - 1, -1, -1):
-        running = deltas[t] + carry[t] * running
-        advantages[t] = running
-    return advantages
+    out = []
+    for delta_t, carry_t in zip(reversed(deltas.unbind(0)), reversed(carry.unbind(0)),
+                                strict=True):
+        running = delta_t + carry_t * running
+        out.append(running)
+    return torch.stack(out[::-1])
 
 
 class RolloutBuffer:
