@@ -18,8 +18,10 @@ observation after the rollout; λ = 0 gives the one-step TD error.
 
 What the loop passes to ``add`` at step ``t`` (``obs`` is what the policy acted on):
 ``add(obs_t, a_t, log π_old(a_t|obs_t), r_t, V(obs_t), terminated_t, truncated_t,
-final_values)`` with ``r_t, terminated_t, truncated_t`` exactly as ``envs.step`` returned them,
-then ``compute_returns_and_advantages(V(obs after the last step), gamma, gae_lambda)``.
+final_values)`` with ``r_t, terminated_t, truncated_t`` exactly as ``envs.step`` returned them
+(``V(obs_t)`` may be ``None`` and given for the whole rollout by ``set_values``, as the
+on-policy loop does), then ``compute_returns_and_advantages(V(obs after the last step),
+gamma, gae_lambda)``.
 How the end of an episode looks depends on the vector env's autoreset mode
 (``envs.metadata["autoreset_mode"]``; pass it to the constructor):
 
