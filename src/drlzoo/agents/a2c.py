@@ -6,7 +6,8 @@ returns minus the value (``gae_lambda = 1``; GAE(lambda) with < 1):
 
     A_t = sum_{k<n} gamma^k r_{t+k} + gamma^n V(s_{t+n}) - V(s_t)
 
-One loss, one RMSprop step over policy and value networks, gradients clipped:
+One loss, one RMSprop step over policy and value networks, gradients clipped to a global
+norm (``optim.ClippedRMSprop``, the paper's RMSProp without the sharing across threads):
 
     L = -mean(A_t log pi(a_t|s_t)) + vf_coef * mean((R_t - V(s_t))^2) - ent_coef * H[pi]
 """
@@ -19,10 +20,11 @@ import gymnasium as gym
 import torch
 import torch.nn.functional as F
 from omegaconf import MISSING
-from torch import Tensor, nn
+from torch import Tensor
 
 from drlzoo.agents.onpolicy_common import OnPolicyConfig, RolloutActor
 from drlzoo.buffers.rollout import RolloutBatch
+from drlzoo.optim import ClippedRMSprop
 
 
 @dataclass
@@ -54,9 +56,11 @@ class A2C(RolloutActor):
     ) -> None:
         super().__init__(cfg, obs_space, action_space, device, seed)
         self.cfg: A2CConfig = cfg
-        self.params = [*self.policy.parameters(), *self.value.parameters()]
-        self.optimizer = torch.optim.RMSprop(
-            self.params, lr=cfg.lr, alpha=cfg.rms_prop_alpha, eps=cfg.rms_prop_eps, foreach=True
+        # Policy and value parameters in one flat buffer: clipping and the RMSprop step are
+        # then a few ops on one tensor (see optim.py for why that matters at this size).
+        self.optimizer = ClippedRMSprop(
+            [*self.policy.parameters(), *self.value.parameters()], lr=cfg.lr,
+            alpha=cfg.rms_prop_alpha, eps=cfg.rms_prop_eps, max_grad_norm=cfg.max_grad_norm,
         )
 
     def update(self, batch: RolloutBatch) -> dict[str, Tensor]:
@@ -66,10 +70,9 @@ class A2C(RolloutActor):
             log_prob, entropy_per_sample, self.value(batch.obs), adv, batch.returns
         )
         loss = policy_loss + self.cfg.vf_coef * value_loss - self.cfg.ent_coef * entropy
-        self.optimizer.zero_grad(set_to_none=True)
+        self.optimizer.zero_grad()
         loss.backward()
-        grad_norm = nn.utils.clip_grad_norm_(self.params, self.cfg.max_grad_norm, foreach=True)
-        self.optimizer.step()
+        grad_norm = self.optimizer.step()  # norm before clipping
         return {
             "actor": policy_loss.detach(),
             "critic": value_loss.detach(),

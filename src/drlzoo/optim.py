@@ -1,0 +1,124 @@
+"""Parameters in one flat buffer, and RMSprop with gradient-norm clipping over it.
+
+A2C's update (Mnih et al. 2016) is one small step: ~10k parameters in a dozen tensors. At
+that size the per-call machinery of ``torch.optim`` (profiler and hook wrappers, dynamo
+guards, grouping tensors by device and dtype) and ``clip_grad_norm_`` (one norm per tensor,
+then a norm of the norms) costs several times the arithmetic: 18% of A2C's whole CartPole
+training loop in a py-spy profile. With every parameter and every gradient a *view* into one
+contiguous tensor, clipping and the RMSprop step are six tensor operations on one tensor.
+
+The same layout is what A3C's Hogwild workers need: the shared parameters and the shared
+RMSprop statistics (the paper's "shared RMSProp", Sec. 4 and Supplementary 7) are then one
+tensor each to ``share_memory_()``.
+
+The views are kept as long as nothing replaces a parameter's ``.data`` (``module.to(...)``
+after construction) or a gradient (``zero_grad(set_to_none=True)``, ``p.grad = None``);
+``ClippedRMSprop`` checks that on every step and says so if it was broken.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+import torch
+from torch import Tensor, nn
+
+
+def flatten_parameters(params: Iterable[nn.Parameter]) -> tuple[Tensor, Tensor]:
+    """Move the parameters' values into one flat tensor and give each parameter a gradient
+    that is a view into a second one; returns ``(flat_params, flat_grads)``.
+
+    Values are unchanged. Afterwards autograd accumulates every gradient in place into
+    ``flat_grads`` (a gradient that exists is added to, not replaced), so zero it with
+    ``flat_grads.zero_()``, never by setting gradients to ``None``."""
+    params = list(params)
+    if not params:
+        raise ValueError("flatten_parameters: no parameters")
+    dtype, device = params[0].dtype, params[0].device
+    for p in params:
+        if p.dtype != dtype or p.device != device:
+            raise ValueError("flatten_parameters: parameters must share one dtype and device, "
+                             f"got {p.dtype} on {p.device} and {dtype} on {device}")
+    if len({id(p) for p in params}) != len(params):
+        raise ValueError("flatten_parameters: a parameter is listed twice")
+    flat = torch.cat([p.detach().reshape(-1) for p in params])
+    grads = torch.zeros_like(flat)
+    offset = 0
+    for p in params:
+        n = p.numel()
+        p.data = flat[offset : offset + n].view_as(p)
+        p.grad = grads[offset : offset + n].view_as(p)
+        offset += n
+    return flat, grads
+
+
+class ClippedRMSprop:
+    """RMSprop (Tieleman & Hinton 2012) on gradients clipped to a global norm, as A2C/A3C
+    use it (Mnih et al. 2016; OpenAI baselines, SB3), over parameters flattened by
+    ``flatten_parameters``:
+
+        g <- g * min(1, max_grad_norm / (||g||_2 + 1e-6))
+        v <- alpha * v + (1 - alpha) * g^2
+        theta <- theta - lr * g / (sqrt(v) + eps)
+
+    The same update, operation for operation, as ``clip_grad_norm_`` followed by
+    ``torch.optim.RMSprop(lr, alpha, eps)`` (no momentum, not centred); only the norm is
+    taken over the flat vector rather than as a norm of per-tensor norms, so it can differ
+    in the last bit. ``max_grad_norm=None`` does not clip.
+    """
+
+    def __init__(
+        self, params: Iterable[nn.Parameter], lr: float, alpha: float = 0.99,
+        eps: float = 1e-8, max_grad_norm: float | None = None,
+    ) -> None:
+        if lr <= 0 or not 0 <= alpha < 1 or eps < 0:
+            raise ValueError(f"ClippedRMSprop: need lr > 0, 0 <= alpha < 1, eps >= 0; got "
+                             f"lr={lr}, alpha={alpha}, eps={eps}")
+        if max_grad_norm is not None and max_grad_norm <= 0:
+            raise ValueError(f"ClippedRMSprop: max_grad_norm must be positive or None, "
+                             f"got {max_grad_norm}")
+        self.params = list(params)
+        self.lr, self.alpha, self.eps, self.max_grad_norm = lr, alpha, eps, max_grad_norm
+        self.flat, self.grads = flatten_parameters(self.params)
+        self.square_avg = torch.zeros_like(self.flat)
+        self.steps = 0
+        self._views = [(p.data_ptr(), p.grad) for p in self.params]
+
+    def zero_grad(self) -> None:
+        self.grads.zero_()
+
+    def _check_views(self) -> None:
+        for p, (ptr, grad) in zip(self.params, self._views, strict=True):
+            if p.grad is not grad or p.data_ptr() != ptr:
+                raise RuntimeError(
+                    "ClippedRMSprop: a parameter or its gradient no longer lives in the flat "
+                    "buffer (was the module moved with .to() after the optimizer was built, "
+                    "or a gradient set to None, e.g. by zero_grad(set_to_none=True)?)"
+                )
+
+    def step(self) -> Tensor:
+        """Clip, then one RMSprop step; returns the gradient norm before clipping. (No
+        ``no_grad`` needed: the flat tensors are not part of any autograd graph.)"""
+        self._check_views()
+        g = self.grads
+        norm = torch.linalg.vector_norm(g)
+        if self.max_grad_norm is not None:
+            g.mul_((self.max_grad_norm / (norm + 1e-6)).clamp_(max=1.0))
+        self.square_avg.mul_(self.alpha).addcmul_(g, g, value=1 - self.alpha)
+        self.flat.addcdiv_(g, self.square_avg.sqrt().add_(self.eps), value=-self.lr)
+        self.steps += 1
+        return norm
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"square_avg": self.square_avg.clone(), "steps": self.steps}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        square_avg = state["square_avg"]
+        if square_avg.shape != self.square_avg.shape:
+            raise ValueError(
+                f"ClippedRMSprop: saved statistics hold {square_avg.numel()} values, these "
+                f"parameters {self.square_avg.numel()} (a different network?)"
+            )
+        self.square_avg.copy_(square_avg)
+        self.steps = int(state["steps"])
