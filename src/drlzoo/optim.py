@@ -114,6 +114,12 @@ class ClippedRMSprop:
         return {"square_avg": self.square_avg.clone(), "steps": self.steps}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
+        if "square_avg" not in state:
+            raise ValueError(
+                "ClippedRMSprop: this optimizer state has no 'square_avg' (keys: "
+                f"{sorted(state)}); a torch.optim state from an older drlzoo A2C checkpoint "
+                "cannot be continued, start the run afresh"
+            )
         square_avg = state["square_avg"]
         if square_avg.shape != self.square_avg.shape:
             raise ValueError(

@@ -38,8 +38,10 @@ def rollout_batch(tc, envs, agent, rollout, tmp_path):
     obs, _ = envs.reset(seed=0)
     rollout.reset(fresh_episodes=True)
     n = envs.num_envs
-    obs = loop.collect(obs, torch.zeros(n).numpy(), torch.zeros(n, dtype=torch.int64).numpy())
-    last = agent.values(torch.as_tensor(obs).float())
+    obs, last = loop.collect(obs, torch.zeros(n).numpy(),
+                             torch.zeros(n, dtype=torch.int64).numpy())
+    # collect values the observation after the rollout in the same batch as the rollout's
+    torch.testing.assert_close(last, agent.values(torch.as_tensor(obs).float()))
     rollout.compute_returns_and_advantages(last, tc.algo.gamma, tc.algo.gae_lambda)
     logger.close()
     return rollout.get()

@@ -97,6 +97,8 @@ def test_errors_name_the_problem() -> None:
     opt = ClippedRMSprop(list(policy.parameters()), lr=1e-3)
     with pytest.raises(ValueError, match="saved statistics hold"):
         opt.load_state_dict({"square_avg": torch.zeros(3), "steps": 0})
+    with pytest.raises(ValueError, match="no 'square_avg'"):
+        opt.load_state_dict(torch.optim.RMSprop(value.parameters()).state_dict())
     next(policy.parameters()).grad = None  # what zero_grad(set_to_none=True) would do
     with pytest.raises(RuntimeError, match="no longer lives in the flat buffer"):
         opt.step()

@@ -89,12 +89,13 @@ class RolloutActor:
         self.generator = make_generator(seed, device)
         self.obs_norm = obs_normalizer(cfg, obs_space, device)
 
-    def _normalized(self, obs: Tensor) -> Tensor:
+    def normalize(self, obs: Tensor) -> Tensor:
+        """``obs`` normalised with the frozen running statistics (as is without them)."""
         return obs if self.obs_norm is None else self.obs_norm(obs)
 
     @torch.no_grad()
     def act(self, obs: Tensor, deterministic: bool = False) -> Tensor:
-        dist = self.policy.distribution(self._normalized(obs))
+        dist = self.policy.distribution(self.normalize(obs))
         if deterministic:
             out: Tensor = self.policy.mode(dist)
             return out
@@ -108,14 +109,14 @@ class RolloutActor:
         (``values(..., normalized=True)``), which is one forward pass instead of n_steps."""
         if self.obs_norm is not None:
             self.obs_norm.rms.update(obs)
-        obs = self._normalized(obs)
+        obs = self.normalize(obs)
         action, log_prob = self.policy.sample_with_log_prob(obs, self.generator)
         return action, log_prob, obs
 
     @torch.no_grad()
     def values(self, obs: Tensor, normalized: bool = False) -> Tensor:
         """``V(s)``; ``normalized=True`` when ``obs`` is already normalised (as stored)."""
-        out: Tensor = self.value(obs if normalized else self._normalized(obs))
+        out: Tensor = self.value(obs if normalized else self.normalize(obs))
         return out
 
     def advantages(self, batch: RolloutBatch) -> Tensor:

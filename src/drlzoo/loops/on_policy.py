@@ -86,10 +86,11 @@ class OnPolicyLoop(LoopBase):
         self._need_reset = True  # every env starts a fresh episode after a checkpoint
 
     # -- the loop ------------------------------------------------------------------------------
-    def collect(self, obs: np.ndarray, ep_return: np.ndarray, ep_length: np.ndarray) -> np.ndarray:
+    def collect(self, obs: np.ndarray, ep_return: np.ndarray, ep_length: np.ndarray
+                ) -> tuple[np.ndarray, torch.Tensor]:
         """One rollout of ``n_steps`` steps of every env into ``self.rollout``, values
         included; the last one is shortened so the run stops at ``total_steps`` (rounded up
-        to whole vector steps)."""
+        to whole vector steps). Returns the observation after the rollout and its value."""
         s, agent, envs, device = self.state, self.agent, self.envs, self.device
         n = envs.num_envs
         left = -(-(self.cfg.total_steps - s.step) // n)  # ceil division
@@ -122,9 +123,13 @@ class OnPolicyLoop(LoopBase):
                 self.logger.postfix(ret=float(ep_return[i]))
                 ep_return[i], ep_length[i] = 0.0, 0
             obs = next_obs
-        # V(s_t) of the whole rollout in one batch (the policy did not change meanwhile).
-        self.rollout.set_values(agent.values(self.rollout.stored_obs(), normalized=True))
-        return obs
+        # V(s_t) of the whole rollout and V of the observation after it in one batch (the
+        # policy did not change meanwhile); the stored observations are normalised already.
+        values = agent.values(torch.cat([self.rollout.stored_obs(),
+                                         agent.normalize(batch_tensor(obs, device))]),
+                              normalized=True)
+        self.rollout.set_values(values[:-n])
+        return obs, values[-n:]
 
     def run(self) -> LoopState:
         cfg, algo, s, control = self.cfg, self.cfg.algo, self.state, self.control
@@ -142,8 +147,7 @@ class OnPolicyLoop(LoopBase):
                 self._need_reset = False
             self.rollout.reset(fresh_episodes=True)
             before = s.step
-            obs = self.collect(obs, ep_return, ep_length)
-            last_values = self.agent.values(batch_tensor(obs, self.device))
+            obs, last_values = self.collect(obs, ep_return, ep_length)
             self.rollout.compute_returns_and_advantages(last_values, algo.gamma, algo.gae_lambda)
             update_metrics = self.agent.update(self.rollout.get())
             s.updates += 1
