@@ -36,6 +36,9 @@ class EnvConfig:
 class EvalConfig:
     every: int = 5000  # env steps between deterministic evaluations (TD3 paper: 5000)
     episodes: int = 10  # episodes per evaluation (TD3 paper: 10)
+    # End training at the first evaluation whose mean return reaches this (as SB3's
+    # StopTrainingOnRewardThreshold); that evaluation is then the final one. None: never.
+    stop_return: float | None = None
 
 
 @dataclass

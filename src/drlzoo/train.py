@@ -189,6 +189,10 @@ def train(cfg: DictConfig, run_dir: Path, explicit: set[str] | None = None) -> d
             log.info("%s already holds %d of %d steps: nothing to do (raise total_steps to "
                      "extend it)", run_dir, done, tc.total_steps)
             return _read_summary(run_dir, state)
+        if state["loop"]["counters"].get("target_reached", False):
+            log.info("%s reached eval.stop_return=%s at step %d: nothing to do", run_dir,
+                     tc.eval.stop_return, done)
+            return _read_summary(run_dir, state)
     else:
         container = OmegaConf.to_container(cfg, resolve=True)  # type: ignore[assignment]
     check_writable(run_dir)
@@ -352,6 +356,8 @@ def _summary(
         "sps": round(s.step / s.wall_time, 2) if s.wall_time > 0 else None,
         "status": status,
     }
+    if tc.eval.stop_return is not None:  # did the run end early, at the target return?
+        summary["target_reached"] = s.target_reached
     if error is not None:
         summary["error"] = str(error)
     return summary

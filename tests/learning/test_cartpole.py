@@ -4,8 +4,9 @@ The bar is the issue's: a mean deterministic evaluation return >= 475 (of 500) r
 within 50,000 env steps; SB3 rl-zoo's tuned DQN scores 500 at 5e4 steps. Evaluations run
 every 5,000 steps over 10 episodes; "reached" is the best of them, because DQN on CartPole
 is known to oscillate after solving it (benchmarks/results/cartpole_50k.md lists the final
-evaluations as well). Each run uses the exact command a user would type, e.g.
-``python -m drlzoo.train algo=per_dqn env=CartPole total_steps=50000``.
+evaluations as well). The runs stop at that evaluation (``eval.stop_return``): what comes
+after it cannot change the verdict. Each run uses the exact command a user would type, e.g.
+``python -m drlzoo.train algo=per_dqn env=CartPole total_steps=50000 eval.stop_return=475``.
 """
 
 from __future__ import annotations
@@ -27,7 +28,9 @@ ALL_ON = ["algo.double=true", "algo.dueling=true", "algo.prioritized=true", "alg
 ], ids=["dqn", "double_dqn", "dueling_dqn", "per_dqn", "all_switches"])
 def test_cartpole_within_50k_steps(algo: str, extra: list[str], tmp_path: Path) -> None:
     cfg = compose_config(f"algo={algo}", "env=CartPole", "total_steps=50000", "seed=0",
-                         "threads=1", "log.progress=false", "checkpoint.buffer=false", *extra)
+                         "threads=1", "log.progress=false", "checkpoint.buffer=false",
+                         f"eval.stop_return={THRESHOLD}", *extra)
     summary = train(cfg, tmp_path)
-    assert summary["status"] == "completed" and summary["steps_done"] == 50_000
+    assert summary["status"] == "completed" and summary["steps_done"] <= 50_000
+    assert summary["target_reached"], summary
     assert summary["best_eval_return_mean"] >= THRESHOLD, summary

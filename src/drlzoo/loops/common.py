@@ -34,6 +34,7 @@ class LoopState:
     best_eval_mean: float = -math.inf
     last_episode_return: float = math.nan
     wall_time: float = 0.0  # seconds of training over every segment of a resumed run
+    target_reached: bool = False  # an evaluation reached eval.stop_return: training is over
 
 
 class MetricMeans:
@@ -132,6 +133,11 @@ class LoopBase:
         )
         self.logger.postfix(eval=s.last_eval_mean)
         log.info("step %d  eval return %.1f ± %.1f", s.step, s.last_eval_mean, s.last_eval_std)
+        target = cfg.eval.stop_return
+        if target is not None and s.last_eval_mean >= target and not s.target_reached:
+            s.target_reached = True
+            log.info("step %d: eval return %.1f reached eval.stop_return=%g: training ends here",
+                     s.step, s.last_eval_mean, target)
 
     def log_scalars(self, t_log: float, step_log: int) -> tuple[float, int]:
         """``perf/sps`` since the last call and the metric means; returns the new mark."""

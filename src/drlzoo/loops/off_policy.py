@@ -57,8 +57,9 @@ class OffPolicyLoop(LoopBase):
 
     # -- the loop ------------------------------------------------------------------------------
     def run(self) -> LoopState:
-        """Train to ``total_steps``, or until a stop signal; then (only if not stopped) run the
-        final evaluation. Raises NonFiniteError on a NaN/inf loss."""
+        """Train to ``total_steps`` (or to the evaluation that reaches ``eval.stop_return``),
+        or until a stop signal; then (only if not stopped) run the final evaluation. Raises
+        NonFiniteError on a NaN/inf loss."""
         cfg, algo, s = self.cfg, self.cfg.algo, self.state
         env, agent, buffer, metrics, control = (
             self.env, self.agent, self.buffer, self.metrics, self.control
@@ -124,6 +125,8 @@ class OffPolicyLoop(LoopBase):
                 t_log, step_log = self.log_scalars(t_log, step_log)
             if cfg.eval.every and s.step % cfg.eval.every == 0 and s.step < cfg.total_steps:
                 self.evaluate()
+                if s.target_reached:  # eval.stop_return: this evaluation is the final one
+                    break
             due = cfg.checkpoint.every and s.step % cfg.checkpoint.every == 0
             if (due and s.step < cfg.total_steps) or control.checkpoint_requested:
                 self.checkpoint()
@@ -135,6 +138,7 @@ class OffPolicyLoop(LoopBase):
                 return s
 
         self.logger.advance_to(s.step)
-        self.evaluate()  # always once more at the end: this is final_eval_return_*
+        if not s.target_reached:
+            self.evaluate()  # always once more at the end: this is final_eval_return_*
         self.sync_wall_time()
         return s

@@ -158,6 +158,8 @@ class OnPolicyLoop(LoopBase):
                 t_log, step_log = self.log_scalars(t_log, step_log)
             if crossed(before, s.step, cfg.eval.every) and s.step < cfg.total_steps:
                 self.evaluate()
+                if s.target_reached:  # eval.stop_return: this evaluation is the final one
+                    break
             due = crossed(before, s.step, cfg.checkpoint.every) and s.step < cfg.total_steps
             if due or control.checkpoint_requested:
                 self.checkpoint()
@@ -168,6 +170,7 @@ class OnPolicyLoop(LoopBase):
                 return s
 
         self.logger.advance_to(s.step)
-        self.evaluate()
+        if not s.target_reached:
+            self.evaluate()  # always once more at the end: this is final_eval_return_*
         self.sync_wall_time()
         return s
