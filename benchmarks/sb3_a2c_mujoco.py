@@ -12,8 +12,9 @@ statistics frozen, 10 episodes on a separate env, every ``--eval-every`` steps a
 So "is drlzoo's A2C below the zoo's number because of drlzoo, or because of the env version,
 the seed or the evaluation?" is answered side by side on this machine.
 
-Each seed's result is written to ``benchmarks/results/<name>/sb3_a2c_seed<k>.json`` as it
-finishes and ``<name>_sb3.md`` is rewritten; seeds whose JSON exists are skipped (resumable).
+Each seed's result is written to ``benchmarks/results/<name>_sb3/a2c_seed<k>.json`` as it
+finishes and ``<name>_sb3.md`` is rewritten (next to drlzoo's ``<name>.md``); seeds whose
+JSON exists are skipped (resumable).
 SB3 is a dev/benchmark dependency only; drlzoo itself never imports it.
 """
 
@@ -79,7 +80,7 @@ def run(env_id: str, seed: int, steps: int, eval_every: int, episodes: int) -> d
 def write_report(name: str, env: str, steps: int, out_dir: Path) -> Path:
     import stable_baselines3
 
-    recs = sorted((json.loads(p.read_text()) for p in out_dir.glob("sb3_a2c_seed*.json")),
+    recs = sorted((json.loads(p.read_text()) for p in out_dir.glob("a2c_seed*.json")),
                   key=lambda r: r["seed"])
     finals = [r["final_eval_return_mean"] for r in recs]
     lines = [
@@ -119,10 +120,10 @@ def main() -> None:
     args = ap.parse_args()
     tag = "1m" if args.steps == 1_000_000 else f"{args.steps // 1000}k"
     name = args.name or f"{args.env.lower()}_{tag}_onpolicy"
-    out_dir = RESULTS / name
+    out_dir = RESULTS / f"{name}_sb3"  # not <name>/: returns.py reads every JSON there
     out_dir.mkdir(parents=True, exist_ok=True)
     for seed in args.seeds:
-        path = out_dir / f"sb3_a2c_seed{seed}.json"
+        path = out_dir / f"a2c_seed{seed}.json"
         if path.exists():
             print(f"seed {seed}: done already ({path})")
             continue
