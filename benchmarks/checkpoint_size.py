@@ -16,6 +16,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import torch
 
@@ -41,8 +42,8 @@ def main() -> None:
 
     cfg = compose_config(f"algo={args.algo}", f"env={args.env}",
                          f"algo.buffer_size={args.transitions}")
-    tc = OmegaConf.to_object(cfg)
-    env, eval_env, agent, buffer = build(tc, torch.device("cpu"))  # type: ignore[arg-type]
+    tc: Any = OmegaConf.to_object(cfg)
+    env, eval_env, agent, buffer = build(tc, torch.device("cpu"))
     n = args.transitions
     for name in ("obs", "next_obs", "action", "reward", "terminated"):
         getattr(buffer, name).uniform_()
@@ -51,7 +52,7 @@ def main() -> None:
     eval_env.reset(seed=0)
     loop_state = {"counters": vars(LoopState(step=n)), "metrics": MetricMeans().state_dict()}
     payload = checkpoint_payload(tc, OmegaConf.to_container(cfg, resolve=True), agent, buffer,
-                                 loop_state, env, eval_env)  # type: ignore[arg-type]
+                                 loop_state, env, eval_env)
     with tempfile.TemporaryDirectory(dir=Path.cwd()) as tmp:
         path = checkpoint_path(Path(tmp))
         t0 = time.perf_counter()

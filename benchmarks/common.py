@@ -5,7 +5,9 @@ from __future__ import annotations
 import os
 import platform
 import subprocess
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 
 def machine() -> str:
@@ -50,3 +52,25 @@ def eval_curve(run_dir: Path) -> list[tuple[int, float]]:
     if "eval/return_mean" not in acc.Tags()["scalars"]:
         return []
     return [(int(e.step), float(e.value)) for e in acc.Scalars("eval/return_mean")]
+
+
+def evaluate_sb3(model: Any, env: Any, episodes: int, first_seed: int | None,
+                 obs_fn: Callable[[Any], Any] | None = None) -> float:
+    """drlzoo's evaluation protocol for a stable-baselines3 model: the mean return of
+    ``episodes`` deterministic episodes on a separate Gymnasium ``env``, the first reset
+    seeded with ``first_seed`` (None: continue the env's RNG). ``obs_fn`` maps raw
+    observations to what the model takes (e.g. ``VecNormalize.normalize_obs``)."""
+    import numpy as np
+
+    returns = []
+    for ep in range(episodes):
+        obs, _ = env.reset(seed=first_seed if ep == 0 else None)
+        done, total = False, 0.0
+        while not done:
+            action, _ = model.predict(obs if obs_fn is None else obs_fn(obs),
+                                      deterministic=True)
+            obs, r, term, trunc, _ = env.step(action)
+            total += float(r)
+            done = term or trunc
+        returns.append(total)
+    return float(np.mean(returns))

@@ -26,16 +26,16 @@ import statistics
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from benchmarks.common import git_commit, machine
+from benchmarks.common import evaluate_sb3, git_commit, machine
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
 def run(env_id: str, seed: int, steps: int, eval_every: int, episodes: int) -> dict:
     import gymnasium as gym
-    import numpy as np
     import torch
     from stable_baselines3 import A2C
     from stable_baselines3.common.callbacks import BaseCallback
@@ -47,18 +47,10 @@ def run(env_id: str, seed: int, steps: int, eval_every: int, episodes: int) -> d
     eval_env = gym.make(env_id)
     evals: list[tuple[int, float]] = []
 
-    def evaluate(model: A2C) -> float:
-        returns = []
-        for ep in range(episodes):
-            obs, _ = eval_env.reset(seed=seed + 10_000 if not evals and ep == 0 else None)
-            done, total = False, 0.0
-            while not done:  # normalize_obs uses the statistics without updating them
-                action, _ = model.predict(venv.normalize_obs(obs), deterministic=True)
-                obs, r, term, trunc, _ = eval_env.step(action)
-                total += float(r)
-                done = term or trunc
-            returns.append(total)
-        return float(np.mean(returns))
+    def evaluate(model: Any) -> float:
+        # normalize_obs uses the training statistics without updating them (frozen).
+        return evaluate_sb3(model, eval_env, episodes, seed + 10_000 if not evals else None,
+                            venv.normalize_obs)
 
     class Every(BaseCallback):
         def _on_step(self) -> bool:

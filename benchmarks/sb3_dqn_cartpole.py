@@ -18,16 +18,16 @@ import statistics
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from benchmarks.common import git_commit, machine
+from benchmarks.common import evaluate_sb3, git_commit, machine
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
 def run(seed: int, steps: int) -> dict:
     import gymnasium as gym
-    import numpy as np
     import torch
     from stable_baselines3 import DQN
     from stable_baselines3.common.callbacks import BaseCallback
@@ -36,18 +36,8 @@ def run(seed: int, steps: int) -> dict:
     eval_env = gym.make("CartPole-v1")
     evals: list[tuple[int, float]] = []
 
-    def evaluate(model: DQN) -> float:
-        returns = []
-        for ep in range(10):
-            obs, _ = eval_env.reset(seed=seed + 10_000 if not evals and ep == 0 else None)
-            done, total = False, 0.0
-            while not done:
-                action, _ = model.predict(obs, deterministic=True)
-                obs, r, term, trunc, _ = eval_env.step(action)
-                total += float(r)
-                done = term or trunc
-            returns.append(total)
-        return float(np.mean(returns))
+    def evaluate(model: Any) -> float:
+        return evaluate_sb3(model, eval_env, 10, seed + 10_000 if not evals else None)
 
     class Every5k(BaseCallback):
         def _on_step(self) -> bool:

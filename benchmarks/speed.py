@@ -266,8 +266,8 @@ def main() -> None:
             f"| {r['lean']:.2f} | {r['runs']['drlzoo']} / {r['runs']['sb3']} |"
         )
     RESULTS.mkdir(exist_ok=True)
-    out = RESULTS / "speed.md"
-    out.write_text("\n".join(lines) + "\n")
+    report = RESULTS / "speed.md"
+    report.write_text("\n".join(lines) + "\n")
     (RESULTS / "speed.json").write_text(json.dumps(rows, indent=1) + "\n")
     print("\n".join(lines))
 
