@@ -33,3 +33,10 @@ def train_config(*overrides: str) -> TrainConfig:
 def _one_thread() -> None:
     # Tests run on 2 shared cores: one torch thread keeps timings and results stable.
     torch.set_num_threads(1)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The learning runs (minutes each) first: with ``-n 2`` they are then spread over both
+    workers from the start, and the many short tests fill the gaps, instead of one long run
+    left alone at the end."""
+    items.sort(key=lambda item: item.get_closest_marker("learning") is None)
