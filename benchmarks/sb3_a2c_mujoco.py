@@ -62,7 +62,7 @@ def run(env_id: str, seed: int, steps: int, eval_every: int, episodes: int) -> d
     model = A2C("MlpPolicy", venv, seed=seed, device="cpu", verbose=0)
     t = time.perf_counter()
     model.learn(total_timesteps=steps, callback=Every())
-    train_s = time.perf_counter() - t
+    train_s = time.perf_counter() - t  # learn(), periodic evaluations included
     evals.append((steps, evaluate(model)))
     return {"seed": seed, "evals": evals, "final_eval_return_mean": evals[-1][1],
             "best_eval_return_mean": max(v for _, v in evals),

@@ -134,10 +134,19 @@ class LoopBase:
         self.logger.postfix(eval=s.last_eval_mean)
         log.info("step %d  eval return %.1f ± %.1f", s.step, s.last_eval_mean, s.last_eval_std)
         target = cfg.eval.stop_return
-        if target is not None and s.last_eval_mean >= target and not s.target_reached:
+        if target is not None and s.last_eval_mean >= target:
             s.target_reached = True
             log.info("step %d: eval return %.1f reached eval.stop_return=%g: training ends here",
                      s.step, s.last_eval_mean, target)
+
+    def finish(self) -> None:
+        """End of a run that was not stopped by a signal: the final evaluation (this is
+        ``final_eval_return_*``), unless the last periodic one reached ``eval.stop_return``
+        and so already is the final one."""
+        self.logger.advance_to(self.state.step)
+        if not self.state.target_reached:
+            self.evaluate()
+        self.sync_wall_time()
 
     def log_scalars(self, t_log: float, step_log: int) -> tuple[float, int]:
         """``perf/sps`` since the last call and the metric means; returns the new mark."""

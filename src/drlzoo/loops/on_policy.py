@@ -169,8 +169,5 @@ class OnPolicyLoop(LoopBase):
                 self.sync_wall_time()
                 return s
 
-        self.logger.advance_to(s.step)
-        if not s.target_reached:
-            self.evaluate()  # always once more at the end: this is final_eval_return_*
-        self.sync_wall_time()
+        self.finish()
         return s
