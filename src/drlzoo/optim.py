@@ -3,10 +3,9 @@
 A2C's update (Mnih et al. 2016) is one small step: ~10k parameters in a dozen tensors. At
 that size the per-call machinery of ``torch.optim`` (profiler and hook wrappers, dynamo
 guards, grouping tensors by device and dtype) and ``clip_grad_norm_`` (one norm per tensor,
-then a norm of the norms) costs several times the arithmetic: 18% of A2C's whole CartPole
-training loop in a py-spy profile. With every parameter and every gradient a *view* into one
-contiguous tensor, clipping and the RMSprop step are about ten tensor operations, each on
-one tensor.
+then a norm of the norms) costs several times the arithmetic. With every parameter and
+every gradient a *view* into one contiguous tensor, clipping and the RMSprop step are about
+ten tensor operations, each on one tensor.
 
 The same layout is what A3C's Hogwild workers need: the shared parameters and the shared
 RMSprop statistics (the paper's "shared RMSProp", Sec. 4 and Supplementary 7) are then one
