@@ -7,8 +7,11 @@ one agent protocol and naming its loop and storage in ``drlzoo.registry``.
 - ``Agent``: what evaluation and ``drlzoo.evaluate`` need.
 - ``OffPolicyAgent``: learns from sampled replay batches (``loops/off_policy.py``).
 - ``OnPolicyAgent``: acts for rollouts and learns from them (``loops/on_policy.py``).
-- ``ReplayStorage``: what the off-policy loop needs from a replay buffer; both
-  ``buffers.ReplayBuffer`` and ``buffers.FrameStackReplayBuffer`` satisfy it.
+- ``RecurrentActor``: an agent with memory (DRQN), whose acting state the off-policy loop
+  hands to the storage with each transition (R2D2's stored state).
+- ``ReplayStorage``: what the off-policy loop needs from a replay buffer;
+  ``buffers.ReplayBuffer``, ``buffers.FrameStackReplayBuffer`` and
+  ``buffers.SequenceReplayBuffer`` satisfy it.
 """
 
 from __future__ import annotations
@@ -30,6 +33,13 @@ class Agent(Protocol):
         """Actions for a batch of observations (``(B, *obs_shape) -> (B, *act_shape)``)."""
         ...
 
+    def reset(self, evaluation: bool = False) -> None:
+        """Called at the start of every episode: by the training loop (``evaluation=False``,
+        e.g. OU noise restarts) and by evaluation (``evaluation=True``). A recurrent agent
+        zeroes the state of that stream; the other stream's state is left alone, so an
+        evaluation in the middle of a training episode does not disturb it."""
+        ...
+
     def state_dict(self) -> dict[str, Any]: ...
 
     def load_state_dict(self, state: dict[str, Any]) -> None: ...
@@ -44,13 +54,20 @@ class OffPolicyAgent(Agent, Protocol):
         TD learner sets ``batch.td_errors`` (per-sample ``|TD error|``) for the sampler."""
         ...
 
-    def reset(self) -> None:
-        """Called by the loop at the start of every training episode (e.g. OU noise)."""
-        ...
-
     def set_progress(self, fraction: float) -> None:
         """Called every env step with ``step / total_steps`` (schedules such as DQN's
         epsilon are functions of it, so they resume with the step counter)."""
+        ...
+
+
+@runtime_checkable
+class RecurrentActor(Protocol):
+    """An agent whose actions depend on a recurrent state it carries between ``act`` calls."""
+
+    def acting_state(self) -> Tensor:
+        """``(state_size,)``: the training stream's state now, i.e. the state the next
+        ``act`` starts from. The off-policy loop stores it with the transition of that step,
+        so a sequence sampled later can start from it (R2D2's stored state)."""
         ...
 
 

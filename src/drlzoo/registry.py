@@ -27,10 +27,11 @@ from omegaconf import OmegaConf
 from drlzoo.agents.a2c import A2C, A2CConfig
 from drlzoo.agents.ddpg import DDPG, DDPGConfig
 from drlzoo.agents.dqn import DQN, DQNConfig
+from drlzoo.agents.drqn import DRQN, DRQNConfig
 from drlzoo.agents.sac import SAC, SACConfig
 from drlzoo.agents.td3 import TD3, TD3Config
 from drlzoo.agents.trpo import TRPO, TRPOConfig
-from drlzoo.buffers.make import make_replay_buffer
+from drlzoo.buffers.make import make_replay_buffer, make_sequence_buffer
 from drlzoo.buffers.rollout import make_rollout
 from drlzoo.config import TrainConfig, env_short_name, sweep_variant
 from drlzoo.errors import ConfigError
@@ -75,6 +76,8 @@ ALGOS: dict[str, AlgoSpec] = {
     "double_dqn": _off_policy(DQNConfig, DQN, DISCRETE),
     "dueling_dqn": _off_policy(DQNConfig, DQN, DISCRETE),
     "per_dqn": _off_policy(DQNConfig, DQN, DISCRETE),
+    # Recurrent Q-learning from windows of consecutive steps (sequence replay).
+    "drqn": AlgoSpec(DRQNConfig, DRQN, DISCRETE, OffPolicyLoop, make_sequence_buffer),
     "a2c": _on_policy(A2CConfig, A2C),
     "trpo": _on_policy(TRPOConfig, TRPO),
 }

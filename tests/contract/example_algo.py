@@ -69,7 +69,7 @@ class SoftDQN:
         self.optimizer = adam(self.q.parameters(), cfg.lr)
         self.generator = make_generator(seed, device)
 
-    def reset(self) -> None:
+    def reset(self, evaluation: bool = False) -> None:
         """The Boltzmann policy keeps no per-episode state."""
 
     def set_progress(self, fraction: float) -> None:

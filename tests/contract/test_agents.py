@@ -146,8 +146,8 @@ class Recorder:
         self.losses.append({k: v.clone() for k, v in m.items()})
         return m
 
-    def reset(self) -> None:
-        self.agent.reset()
+    def reset(self, evaluation: bool = False) -> None:
+        self.agent.reset(evaluation)
 
     def set_progress(self, fraction: float) -> None:
         self.agent.set_progress(fraction)

@@ -92,8 +92,10 @@ class DDPG:
         self.ou_state = torch.zeros(act_dim, device=device)
 
     # -- acting ------------------------------------------------------------------------------
-    def reset(self) -> None:
-        self.ou_state.zero_()
+    def reset(self, evaluation: bool = False) -> None:
+        """A training episode starts the OU process afresh; evaluation acts without noise."""
+        if not evaluation:
+            self.ou_state.zero_()
 
     def set_progress(self, fraction: float) -> None:
         """No schedules: every coefficient is constant (or learned, like SAC's alpha)."""

@@ -111,7 +111,7 @@ class DQN:
         self.updates = 0
         self.epsilon = cfg.exploration_initial_eps
 
-    def reset(self) -> None:
+    def reset(self, evaluation: bool = False) -> None:
         """Epsilon-greedy keeps no per-episode state."""
 
     def set_progress(self, fraction: float) -> None:

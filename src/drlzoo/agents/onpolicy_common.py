@@ -147,7 +147,7 @@ class RolloutActor:
         if self.obs_norm is not None:
             self.obs_norm.load_state_dict(state["obs_norm"])
 
-    def reset(self) -> None:
+    def reset(self, evaluation: bool = False) -> None:
         """Rollout agents keep no per-episode state."""
 
     def set_progress(self, fraction: float) -> None:

@@ -83,7 +83,7 @@ class SAC:
         )
         self.generator = make_generator(seed, device)
 
-    def reset(self) -> None:
+    def reset(self, evaluation: bool = False) -> None:
         """The policy's own sampling noise is independent per step: nothing to reset."""
 
     def set_progress(self, fraction: float) -> None:

@@ -87,7 +87,7 @@ class TD3:
         self.generator = make_generator(seed, device)
         self.updates = 0
 
-    def reset(self) -> None:
+    def reset(self, evaluation: bool = False) -> None:
         """Gaussian exploration noise has no state."""
 
     def set_progress(self, fraction: float) -> None:

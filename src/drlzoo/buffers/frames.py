@@ -133,6 +133,7 @@ class FrameStackReplayBuffer:
         self.filled = 0  # slots written at least once: samplers draw from [0, filled)
         self.n_valid = 0  # sampleable transitions
         self._cursor = -1  # slot of the newest frame of the last next_obs
+        self.last_start = -1  # slot of the last add's obs
         self._last_obs: np.ndarray | None = None  # the last next_obs, to detect continuity
 
     # -- storage -------------------------------------------------------------------------------
@@ -141,6 +142,12 @@ class FrameStackReplayBuffer:
         """``(capacity,)`` bool: which slots hold a sampleable transition."""
         self._sync()
         return self._dev["valid"]
+
+    @property
+    def episode_start_slots(self) -> Tensor:
+        """``(capacity,)`` bool: which slots begin a run of frames (an episode start)."""
+        self._sync()
+        return self._dev["episode_start"]
 
     def nbytes_per_transition(self) -> float:
         """Bytes of all preallocated storage (frames, per-slot fields, and their device copies
@@ -167,7 +174,8 @@ class FrameStackReplayBuffer:
         truncated: bool = False,
     ) -> None:
         """One env step, with the env's stacked observations; ``next_obs`` is the true next
-        observation, also on truncation. Writes one frame (two at an episode start)."""
+        observation, also on truncation. Writes one frame (two at an episode start);
+        ``last_start`` is then the slot of ``obs``, where this step's transition lives."""
         obs, next_obs = self._as_array(obs), self._as_array(next_obs)
         if not np.array_equal(next_obs[:-1], obs[1:]):
             raise ValueError(
@@ -191,6 +199,7 @@ class FrameStackReplayBuffer:
         end = self._write_frame(next_obs[-1], episode_start=False)
         self._cursor = end
         self._last_obs = next_obs.copy()
+        self.last_start = start
         self._store(self.nstep.push(start, reward, end, terminated, truncated))
 
     def end_episode(self) -> None:

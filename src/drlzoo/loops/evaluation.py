@@ -31,9 +31,11 @@ def run_episodes(
 
     ``epsilon > 0``: at each step, with probability ``epsilon``, a uniformly random action
     (``env.action_space.sample()``) instead of the agent's (Nature DQN's Atari evaluation:
-    0.05). The coin and the action both come from the env's action-space RNG, which
-    ``make_env`` seeds and a checkpoint saves, so the episodes stay reproducible and a
-    resumed run continues them exactly. ``epsilon == 0`` draws nothing from it.
+    0.05). The agent is asked at every step even then, so a recurrent agent's state follows
+    every observation; ``agent.reset(evaluation=True)`` starts each episode. The coin and
+    the action both come from the env's action-space RNG, which ``make_env`` seeds and a
+    checkpoint saves, so the episodes stay reproducible and a resumed run continues them
+    exactly. ``epsilon == 0`` draws nothing from it.
     """
     if not 0.0 <= epsilon <= 1.0:
         raise ValueError(f"epsilon must lie in [0, 1], got {epsilon}")
@@ -41,14 +43,15 @@ def run_episodes(
     returns = np.zeros(episodes)
     for ep in range(episodes):
         obs, _ = env.reset(seed=seed if ep == 0 else None)
+        agent.reset(evaluation=True)
         done = False
         while not done:
-            if epsilon > 0.0 and space.np_random.random() < epsilon:
+            explore = epsilon > 0.0 and space.np_random.random() < epsilon
+            action = agent.act(obs_tensor(obs, device), deterministic=True)[0].cpu().numpy()
+            if explore:
                 action = space.sample()
-            else:
-                action = agent.act(obs_tensor(obs, device), deterministic=True)[0].cpu().numpy()
-                if isinstance(space, gym.spaces.Box):  # a Gaussian mean may overshoot
-                    action = np.clip(action, space.low, space.high)
+            elif isinstance(space, gym.spaces.Box):  # a Gaussian mean may overshoot
+                action = np.clip(action, space.low, space.high)
             obs, reward, terminated, truncated, _ = env.step(action)
             returns[ep] += float(reward)
             done = terminated or truncated

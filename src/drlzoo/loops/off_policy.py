@@ -22,7 +22,7 @@ import gymnasium as gym
 from drlzoo.envs import make_env
 from drlzoo.loops.common import LoopBase, LoopState, MetricMeans, check_finite
 from drlzoo.loops.evaluation import obs_tensor
-from drlzoo.protocols import OffPolicyAgent, ReplayStorage
+from drlzoo.protocols import OffPolicyAgent, RecurrentActor, ReplayStorage
 
 __all__ = ["LoopState", "MetricMeans", "OffPolicyLoop", "check_finite"]
 
@@ -81,6 +81,9 @@ class OffPolicyLoop(LoopBase):
         obs: Any = None
         ep_return, ep_length = 0.0, 0
         t_log, step_log = time.perf_counter(), s.step
+        # An agent with memory hands the state each step acts from to the storage with that
+        # step (R2D2's stored state); during the random warm-up it stays at its reset value.
+        recurrent = isinstance(agent, RecurrentActor)
         if s.step == 0 and cfg.total_steps <= algo.learning_starts:
             log.warning("total_steps=%d <= algo.learning_starts=%d: the whole run is random "
                         "warm-up and no gradient step will be taken", cfg.total_steps,
@@ -95,10 +98,12 @@ class OffPolicyLoop(LoopBase):
                 # Only the very first reset is seeded; later ones (also after a resume)
                 # continue the env's RNG, which checkpoints carry.
                 obs, _ = env.reset(seed=cfg.seed if s.step == 0 else None)
-                agent.reset()
+                agent.reset(evaluation=False)
                 ep_return, ep_length, self._episode_over = 0.0, 0, False
 
             # 1. act: uniform random warm-up, then the agent's exploration policy.
+            if recurrent:
+                buffer.note_state(agent.acting_state())  # type: ignore[attr-defined]
             if s.step < algo.learning_starts:
                 action = env.action_space.sample()
             else:

@@ -19,15 +19,19 @@ CPU = torch.device("cpu")
 
 
 class ConstantAgent:
-    """Always the same action; counts its calls. ``forbidden``: any call fails the test."""
+    """Always the same action; counts its calls and the episodes it was reset for."""
 
-    def __init__(self, action: Any, forbidden: bool = False) -> None:
-        self.action, self.forbidden, self.calls = torch.as_tensor(action), forbidden, 0
+    def __init__(self, action: Any) -> None:
+        self.action, self.calls, self.resets = torch.as_tensor(action), 0, 0
 
     def act(self, obs: torch.Tensor, deterministic: bool = False) -> torch.Tensor:
-        assert deterministic and not self.forbidden
+        assert deterministic
         self.calls += 1
         return self.action.expand(obs.shape[0], *self.action.shape)
+
+    def reset(self, evaluation: bool = False) -> None:
+        assert evaluation
+        self.resets += 1
 
     def state_dict(self) -> dict[str, Any]:
         return {}
@@ -63,6 +67,7 @@ def test_epsilon_zero_draws_nothing_and_always_asks_the_agent() -> None:
     returns = run_episodes(agent, env, 2, CPU, seed=0)  # epsilon defaults to 0
     assert _rng_state(env) == before
     assert agent.calls == len(env.actions) == returns.sum()  # CartPole: +1 per step
+    assert agent.resets == 2  # once per episode, as evaluation
     assert all(int(a) == 1 for a in env.actions)
     again = _env("CartPole-v1", seed=3)
     np.testing.assert_array_equal(run_episodes(agent, again, 2, CPU, seed=0, epsilon=0.0),
@@ -73,11 +78,14 @@ def test_epsilon_zero_draws_nothing_and_always_asks_the_agent() -> None:
 @pytest.mark.parametrize("env_id", ["CartPole-v1", "Pendulum-v1"])
 def test_epsilon_one_takes_every_action_from_the_action_space_rng(env_id: str) -> None:
     """Each step draws the coin, then the action, from the env's action-space RNG: a copy of
-    that space made beforehand replays them exactly. The agent is never asked."""
+    that space made beforehand replays them exactly. The agent is still asked at every step
+    (a recurrent agent's state must see every observation), and its action is discarded."""
     env = _env(env_id, seed=7)
     replay = copy.deepcopy(env.action_space)
     action = np.zeros(1, dtype=np.float32) if env_id == "Pendulum-v1" else 0  # (1,) torque
-    run_episodes(ConstantAgent(action, forbidden=True), env, 1, CPU, seed=0, epsilon=1.0)
+    agent = ConstantAgent(action)
+    run_episodes(agent, env, 1, CPU, seed=0, epsilon=1.0)
+    assert agent.calls == len(env.actions)
     expected = []
     for _ in env.actions:
         assert replay.np_random.random() < 1.0
@@ -97,10 +105,10 @@ def test_epsilon_greedy_mixes_and_the_same_seed_gives_the_same_episodes() -> Non
     (r0, a0, calls0), (r1, a1, calls1) = runs
     np.testing.assert_array_equal(r0, r1)
     np.testing.assert_array_equal(a0, a1)
-    assert calls0 == calls1
-    # About 30% of the steps were random (half of those 0), the rest the agent's 1.
-    assert 0.5 * 0.3 * len(a0) < len(a0) - calls0 < 1.5 * 0.3 * len(a0)
-    assert 0 < int((a0 == 0).sum()) < len(a0) - calls0
+    assert calls0 == calls1 == len(a0)
+    # About 30% of the steps were random, half of those 0; the agent always says 1, so the
+    # zeros are random steps: about 15% of all.
+    assert 0 < int((a0 == 0).sum()) < 0.3 * len(a0)
 
 
 @pytest.mark.parametrize("epsilon", [-0.1, 1.5])

@@ -1,0 +1,189 @@
+"""Memory benchmark: DRQN against memory-less DQN where memory matters; resumable.
+
+    python benchmarks/memory.py --seeds 0 1 2 --steps 300000 --workers 2
+
+CartPoleNoVel (CartPole-v1 seeing cart position and pole angle only), four learners:
+
+- ``drqn``: ``algo=drqn env=CartPoleNoVel`` (its tuned values, tuned/drqn_CartPoleNoVel.yaml);
+- ``dqn_masked``: ``algo=dqn env=CartPoleNoVel``, the same observations without memory;
+- ``dqn_stack4``: the same with ``env.frame_stack=4`` (the last 4 observations: velocities
+  can be read off differences, the classic fix of a memory-less agent);
+- ``dqn_full``: ``algo=dqn env=CartPole``, the full state, for scale.
+
+All DQN runs use DQN's CartPole values (tuned/dqn_CartPole.yaml), so only the observations
+change. Each (learner, seed) is one ordinary ``python -m drlzoo.train`` run with one torch
+thread; its summary and eval curve go to ``benchmarks/results/<name>/<learner>_seed<k>.json``
+when it finishes, and the report ``<name>.md`` and the curves ``<name>.png`` are rewritten.
+Runs whose JSON exists are skipped, so the same command continues an interrupted benchmark.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from benchmarks.common import eval_curve, git_commit, machine
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+LEARNERS: dict[str, list[str]] = {
+    "drqn": ["algo=drqn", "env=CartPoleNoVel"],
+    "dqn_masked": ["algo=dqn", "env=CartPoleNoVel"],
+    "dqn_stack4": ["algo=dqn", "env=CartPoleNoVel", "env.frame_stack=4"],
+    "dqn_full": ["algo=dqn", "env=CartPole"],
+}
+
+# For scale (not run here): what others report on stateless CartPole.
+CONTEXT = (
+    "For scale: memory-less policies plateau near 150-160 steps on POPGym's stateless "
+    "CartPole even after 15M PPO steps; SB3 contrib's RecurrentPPO reaches 500 on "
+    "CartPoleNoVel within 100k steps (its rl-zoo benchmark); RLlib tests R2D2 on stateless "
+    "CartPole against 150 within 1M steps."
+)
+
+
+def run_one(learner: str, seed: int, steps: int, runs_root: Path, out_dir: Path,
+            workers: int) -> dict:
+    run_dir = runs_root / learner / f"seed{seed}"
+    if run_dir.exists():  # a run cut off earlier: start it again from scratch
+        shutil.rmtree(run_dir)
+    cmd = [sys.executable, "-m", "drlzoo.train", *LEARNERS[learner], f"seed={seed}",
+           f"total_steps={steps}", "threads=1", "log.progress=false",
+           "checkpoint.buffer=false", f"hydra.run.dir={run_dir}"]
+    t, commit = time.time(), git_commit()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-3000:]}")
+    summary = json.loads((run_dir / "summary.json").read_text())
+    record = {
+        "command": " ".join(cmd[1:]), "commit": commit, "summary": summary,
+        "eval_curve": eval_curve(run_dir), "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "wall_s": round(time.time() - t, 1), "machine": machine(), "parallel_runs": workers,
+    }
+    (out_dir / f"{learner}_seed{seed}.json").write_text(json.dumps(record, indent=1) + "\n")
+    return record
+
+
+def load(out_dir: Path) -> dict[str, list[dict]]:
+    runs: dict[str, list[dict]] = {}
+    for p in sorted(out_dir.glob("*_seed*.json")):
+        runs.setdefault(p.name.rsplit("_seed", 1)[0], []).append(json.loads(p.read_text()))
+    for recs in runs.values():
+        recs.sort(key=lambda r: r["summary"]["seed"])
+    return runs
+
+
+def plot(name: str, runs: dict[str, list[dict]]) -> Path:
+    """Eval return against env steps: each seed thin, the median over seeds thick."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for i, learner in enumerate(LEARNERS):
+        color = f"C{i}"
+        curves = [r["eval_curve"] for r in runs.get(learner, []) if r["eval_curve"]]
+        for c in curves:
+            ax.plot([s for s, _ in c], [v for _, v in c], color=color, alpha=0.25, lw=0.8)
+        if curves:
+            n = min(len(c) for c in curves)
+            steps = [s for s, _ in curves[0][:n]]
+            med = np.median([[v for _, v in c[:n]] for c in curves], axis=0)
+            ax.plot(steps, med, color=color, lw=2, label=f"{learner} (median of {len(curves)})")
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("evaluation return (10 episodes)")
+    ax.set_title("CartPoleNoVel: memory vs none")
+    ax.axhline(500, color="grey", lw=0.5, ls=":")
+    ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    path = RESULTS / f"{name}.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def write_report(name: str, argv: list[str]) -> Path:
+    out_dir = RESULTS / name
+    runs = load(out_dir)
+    records = [r for recs in runs.values() for r in recs]
+    machines = sorted({f"{r['machine']}, {r['parallel_runs']} run(s) at a time" for r in records})
+    commits = ", ".join(sorted({r["commit"] for r in records}))
+    lines = [
+        "# Memory benchmark: CartPoleNoVel",
+        "",
+        f"- Command (latest invocation): `python benchmarks/memory.py {' '.join(argv)}`; "
+        "each run's own command is in its JSON",
+        *[f"- Machine: {m}" for m in machines],
+        f"- drlzoo commits of the runs: {commits or '—'}; one torch thread per run",
+        "- Score: the final deterministic evaluation (10 episodes) at the last step; the "
+        "median and the per-seed values over seeds. Best: the best evaluation of the run "
+        "(every 5,000 steps).",
+        "",
+        "| learner | observations | seeds | final eval, median | per seed | best eval, median "
+        "| wall time per seed | steps/s per seed |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for learner, overrides in LEARNERS.items():
+        recs = runs.get(learner, [])
+        obs = " ".join(o for o in overrides if not o.startswith("algo="))
+        if not recs:
+            lines.append(f"| {learner} | `{obs}` | 0 | — | — | — | — | — |")
+            continue
+        finals = [r["summary"]["final_eval_return_mean"] for r in recs]
+        bests = [r["summary"]["best_eval_return_mean"] for r in recs]
+        per_seed = ", ".join(f"{r['summary']['seed']}: {f:.0f}"
+                             for r, f in zip(recs, finals, strict=True))
+        walls = ", ".join(f"{r['summary']['wall_time_s'] / 60:.0f} min" for r in recs)
+        sps = ", ".join(f"{r['summary']['sps']:.0f}" for r in recs)
+        lines.append(
+            f"| {learner} | `{obs}` | {len(recs)} | {statistics.median(finals):.1f} "
+            f"| {per_seed} | {statistics.median(bests):.1f} "
+            f"| {walls} | {sps} |"
+        )
+    png = plot(name, runs)
+    lines += ["", f"![eval curves]({png.name})", "", CONTEXT, "",
+              f"Per-run summaries and eval curves: [`benchmarks/results/{name}/`]({name}/).", ""]
+    path = RESULTS / f"{name}.md"
+    path.write_text("\n".join(lines))
+    return path
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--learners", nargs="+", default=list(LEARNERS), choices=list(LEARNERS))
+    p.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    p.add_argument("--steps", type=int, default=300_000)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--name", default=None, help="results name (default cartpolenovel_<k>k)")
+    p.add_argument("--runs-root", type=Path, default=Path("runs/benchmarks/memory"))
+    argv = sys.argv[1:]
+    args = p.parse_args()
+    name = args.name or f"cartpolenovel_{args.steps // 1000}k"
+    out_dir = RESULTS / name
+    out_dir.mkdir(parents=True, exist_ok=True)
+    todo = [(lr, s) for s in args.seeds for lr in args.learners
+            if not (out_dir / f"{lr}_seed{s}.json").exists()]
+    print(f"{len(todo)} runs to do, results in {out_dir}", flush=True)
+    with ThreadPoolExecutor(max_workers=args.workers) as pool:
+        futures = {pool.submit(run_one, lr, s, args.steps, args.runs_root / name, out_dir,
+                               args.workers): (lr, s) for lr, s in todo}
+        for fut in as_completed(futures):
+            lr, s = futures[fut]
+            sm = fut.result()["summary"]
+            print(f"{lr} seed {s}: final eval {sm['final_eval_return_mean']:.1f} "
+                  f"({sm['wall_time_s'] / 60:.1f} min, {sm['sps']:.1f} steps/s)", flush=True)
+            print(f"report: {write_report(name, argv)}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
