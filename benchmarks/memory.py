@@ -171,7 +171,9 @@ def main() -> None:
     name = args.name or f"cartpolenovel_{args.steps // 1000}k"
     out_dir = RESULTS / name
     out_dir.mkdir(parents=True, exist_ok=True)
-    todo = [(lr, s) for s in args.seeds for lr in args.learners
+    # Learner by learner, in the order given: DRQN and memory-less DQN (the two the goals
+    # are about) finish all their seeds first if the benchmark is cut off.
+    todo = [(lr, s) for lr in args.learners for s in args.seeds
             if not (out_dir / f"{lr}_seed{s}.json").exists()]
     print(f"{len(todo)} runs to do, results in {out_dir}", flush=True)
     with ThreadPoolExecutor(max_workers=args.workers) as pool:

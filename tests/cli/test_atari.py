@@ -1,5 +1,5 @@
-"""Atari smoke test: 5,000 steps of DQN on Pong through the CLI run, log and checkpoint; the
-Atari env configs' evaluation protocol."""
+"""Atari smoke tests: 5,000 steps of DQN on Pong through the CLI run, log and checkpoint;
+DRQN on FlickeringPong trains and evaluates; the Atari env configs' evaluation protocol."""
 
 from __future__ import annotations
 
@@ -71,3 +71,24 @@ def test_dqn_on_pong_runs_logs_and_checkpoints(tmp_path: Path) -> None:
     assert out.returncode == 0, out.stderr
     # The run's evaluation is epsilon-greedy (eval.epsilon=0.05) once drlzoo.evaluate uses it.
     assert re.search(r"over 1 (deterministic|epsilon-greedy .*) episodes", out.stdout), out.stdout
+
+
+def test_drqn_on_flickering_pong_trains_and_evaluates(tmp_path: Path) -> None:
+    """The frame path of DRQN through the CLI: single flickering frames in the frame store,
+    windows through the Nature CNN and the LSTM, an evaluation, a checkpoint."""
+    run_dir = tmp_path / "run"
+    cmd = [sys.executable, "-m", "drlzoo.train", "algo=drqn", "env=FlickeringPong",
+           "total_steps=600", "algo.learning_starts=300", "algo.buffer_size=2000",
+           "algo.batch_size=4", "algo.seq_len=4", "algo.recurrent_hidden=32",
+           "algo.stored_state=true", "algo.burn_in=1", "eval.every=300", "eval.episodes=1",
+           "eval.max_episode_steps=100", "threads=1", "log.progress=false",
+           f"hydra.run.dir={run_dir}"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["steps_done"] == 600
+    assert -21 <= summary["final_eval_return_mean"] <= 21  # a raw Pong score
+    state = torch.load(run_dir / "checkpoints" / "last.pt", weights_only=True)
+    assert state["agent"]["updates"] == (600 - 300) // 4 + 1
+    frames = state["buffer"]["steps"]["frames"]
+    assert frames.dtype == torch.uint8 and tuple(frames.shape[1:]) == (84, 84)  # one frame per slot

@@ -17,6 +17,7 @@ A2C = ["algo=a2c", "env=CartPole"]
 TRPO = ["algo=trpo", "env=CartPole"]
 DDPG = ["algo=ddpg", "env=Pendulum"]
 SAC = ["algo=sac", "env=Pendulum"]
+DRQN = ["algo=drqn", "env=CartPoleNoVel"]
 
 BAD = [
     (TD3, "algo.policy_delay=0", "algo.policy_delay must be > 0, got 0"),
@@ -49,6 +50,12 @@ BAD = [
     (DDPG, "algo.ou_theta=2", "algo.ou_theta must be in [0, 1], got 2"),
     (SAC, "algo.init_alpha=0", "algo.init_alpha must be > 0, got 0"),
     (SAC, "eval.epsilon=1.5", "eval.epsilon must be in [0, 1], got 1.5"),
+    (DRQN, "algo.burn_in=10", "algo.burn_in=10 must be < algo.seq_len=10"),
+    (DRQN, "algo.burn_in=-1", "algo.burn_in must be >= 0, got -1"),
+    (DRQN, "algo.seq_len=0", "algo.seq_len must be > 0, got 0"),
+    (DRQN, "algo.cell=rnn", "algo.cell must be one of lstm, gru, got 'rnn'"),
+    (DRQN, "algo.prioritized=true", "not supported by algo=drqn"),
+    (DRQN, "env.flicker=1.5", "env.flicker"),
 ]
 
 
@@ -60,6 +67,6 @@ def test_a_bad_value_is_refused_before_training(base: list[str], override: str,
     assert expected in str(e.value)
 
 
-@pytest.mark.parametrize("base", [TD3, DQN, A2C, TRPO, DDPG, SAC], ids=lambda b: b[0])
+@pytest.mark.parametrize("base", [TD3, DQN, A2C, TRPO, DDPG, SAC, DRQN], ids=lambda b: b[0])
 def test_the_shipped_defaults_pass(base: list[str]) -> None:
     train_config(*base)  # no ConfigError

@@ -180,6 +180,38 @@ def test_dqn_with_every_switch_resumes_exactly(tmp_path: Path) -> None:
         assert scalars(run_dir, tag) == scalars(reference, tag), tag
 
 
+# DRQN with R2D2's stored state and burn-in, Double targets and 2-step returns: the sequence
+# buffer (steps, episode starts, stored states), the sampler's RNG and epsilon must resume
+# exactly; the recurrent state restarts at zero, as at every checkpoint (an episode cut).
+SMALL_DRQN = [
+    "algo=drqn", "env=CartPoleNoVel", "total_steps=2000", "algo.stored_state=true",
+    "algo.burn_in=3", "algo.double=true", "algo.n_step=2", "algo.learning_starts=500",
+    "algo.recurrent_hidden=16", "algo.hidden_sizes=[16]", "algo.seq_len=6",
+    "algo.exploration_fraction=0.5", "checkpoint.every=1000", "eval.every=250",
+    "eval.episodes=2", "log.every=250", "threads=1", "log.progress=false",
+]
+
+
+def test_drqn_with_stored_state_resumes_exactly(tmp_path: Path) -> None:
+    reference = tmp_path / "reference"
+    proc = run([*TRAIN, *SMALL_DRQN, f"hydra.run.dir={reference}"], cwd=REPO)
+    assert proc.returncode == 0, proc.stderr
+    run_dir = tmp_path / "run"
+    killed = start([*TRAIN, *SMALL_DRQN, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    wait_for(killed, lambda line: eval_step(line) == 1500)
+    killed.send_signal(signal.SIGKILL)
+    killed.wait(timeout=30)
+    state = load(run_dir)
+    assert state["loop"]["counters"]["step"] == 1000
+    stored = state["buffer"]["states"]
+    assert stored.shape == (1000, 32) and bool(stored[600:].abs().sum() > 0)  # acting states
+    again = run([*TRAIN, *SMALL_DRQN, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    assert again.returncode == 0, again.stderr
+    assert_same(load(run_dir), load(reference))
+    for tag in ("eval/return_mean", "loss/critic", "loss/epsilon"):
+        assert scalars(run_dir, tag) == scalars(reference, tag), tag
+
+
 # A2C over a vector env with observation and reward normalisation: every copy's RNG, the
 # running statistics (agent: observations; loop: rewards) and RMSprop's state must resume.
 SMALL_A2C = [

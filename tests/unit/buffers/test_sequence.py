@@ -4,9 +4,12 @@ never cross an episode start nor the newest stored step, masked rather than clip
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
-from drlzoo.buffers.sequence import SequenceReplayBuffer
+from drlzoo.buffers.sequence import FrameSequenceReplayBuffer, SequenceReplayBuffer
+from drlzoo.envs import make_env
+from tests.conftest import train_config
 
 L = 5
 
@@ -83,3 +86,81 @@ def test_state_dict_round_trip_samples_the_same_windows() -> None:
     x, y = a.sample(64), b.sample(64)
     for field in ("obs", "next_obs", "mask", "indices", "terminated"):
         assert torch.equal(getattr(x, field), getattr(y, field)), field
+
+
+def test_a_sampled_window_is_the_env_own_sequence() -> None:
+    """Steps of CartPoleNoVel (through the env factory) with a random policy: every
+    masked-in window equals a run of consecutive observations of one recorded episode."""
+    env = make_env(train_config("algo=drqn", "env=CartPoleNoVel").env, seed=0)
+    buffer = SequenceReplayBuffer(400, (2,), (), seq_len=L, seed=0, action_dtype=torch.int64)
+    episodes: list[np.ndarray] = []
+    obs, _ = env.reset(seed=0)
+    seen = [obs]
+    for _ in range(300):
+        action = env.action_space.sample()
+        nxt, r, term, trunc, _ = env.step(action)
+        buffer.add(obs, np.asarray(action), float(r), nxt, term, trunc)
+        seen.append(nxt)
+        obs = nxt
+        if term or trunc:
+            episodes.append(np.stack(seen))
+            obs, _ = env.reset()
+            seen = [obs]
+    episodes.append(np.stack(seen))
+    batch = buffer.sample(200)
+    for b in range(200):
+        m = int(batch.mask[b].sum())
+        window = batch.obs[b, :m].numpy()
+        following = batch.next_obs[b, m - 1].numpy()
+        found = False
+        for ep in episodes:
+            for t in range(len(ep) - m):
+                if np.array_equal(ep[t:t + m], window) and np.array_equal(ep[t + m], following):
+                    found = True
+                    break
+            if found:
+                break
+        assert found, f"window {b} is no run of one episode"
+
+
+def test_stored_states_come_with_the_window_start() -> None:
+    buffer = SequenceReplayBuffer(100, (2,), (1,), seq_len=L, seed=0, state_size=3)
+    for t in range(20):
+        buffer.note_state(torch.full((3,), float(t)))
+        buffer.add(np.array([0, t], np.float32), np.array([0.0]), 0.0,
+                   np.array([0, t + 1], np.float32), False)
+    batch = buffer.sample(32)
+    assert batch.state is not None
+    torch.testing.assert_close(batch.state, batch.indices.float().unsqueeze(1).expand(32, 3))
+    other = SequenceReplayBuffer(100, (2,), (1,), seq_len=L, seed=5, state_size=3)
+    other.load_state_dict(buffer.state_dict())
+    torch.testing.assert_close(other.states, buffer.states)
+    with pytest.raises(RuntimeError, match="note_state"):
+        buffer.add(np.zeros(2, np.float32), np.array([0.0]), 0.0, np.zeros(2, np.float32),
+                   False)
+
+
+def test_atari_windows_store_each_frame_once_and_follow_the_frames() -> None:
+    """Single-frame observations (FlickeringPong's shape) in the frame store: windows are
+    consecutive frames of one episode, stop in front of an episode's final-frame slot, and
+    the storage holds one frame per step."""
+    buffer = FrameSequenceReplayBuffer(200, (1, 4, 4), seq_len=L, seed=0)
+
+    def frame(ep: int, t: int) -> np.ndarray:
+        return np.full((1, 4, 4), 10 * ep + t, np.uint8)
+
+    for ep, n in enumerate([6, 3, 9, 2]):
+        for t in range(n):
+            buffer.add(frame(ep, t), np.int64(0), 1.0, frame(ep, t + 1), t == n - 1)
+    assert buffer.steps.frames.shape[0] == 200 and buffer.steps.frames.shape[1:] == (4, 4)
+    batch = buffer.sample(256)
+    assert batch.obs.shape == (256, L, 1, 4, 4)
+    for b in range(256):
+        m = int(batch.mask[b].sum())
+        assert m >= 1 and bool(batch.mask[b, :m].all()) and not bool(batch.mask[b, m:].any())
+        values = batch.obs[b, :m, 0, 0, 0].long()
+        ep, t0 = divmod(int(values[0]), 10)
+        assert values.tolist() == [10 * ep + t0 + k for k in range(m)]
+        assert int(batch.next_obs[b, m - 1, 0, 0, 0]) == 10 * ep + t0 + m
+        if m < L:  # stopped at the episode's end (its final frame), not before
+            assert t0 + m == [6, 3, 9, 2][ep]
