@@ -13,3 +13,6 @@ algo:
   exploration_final_eps: 0.02
   hidden_sizes: [64]
   recurrent_hidden: 64
+# The issue's budget (as SB3 rl-zoo's n_timesteps per env): `python -m drlzoo.train algo=drqn
+# env=CartPoleNoVel` runs 300,000 steps with no overrides.
+total_steps: 300000

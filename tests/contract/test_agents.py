@@ -26,6 +26,10 @@ AGENTS = [
     ("dqn", "CartPole", ["algo.target_update_interval=2", "algo.double=true",
                          "algo.dueling=true", "algo.prioritized=true", "algo.n_step=3"]),
     ("sac", "Pendulum", ["algo.prioritized=true", "algo.n_step=3"]),
+    ("drqn", "CartPoleNoVel", ["algo.target_update_interval=2", "algo.recurrent_hidden=16"]),
+    ("drqn", "CartPoleNoVel", ["algo.target_update_interval=2", "algo.recurrent_hidden=16",
+                               "algo.cell=gru", "algo.double=true", "algo.dueling=true",
+                               "algo.n_step=3", "algo.burn_in=2"]),
 ]
 # The 2000-step determinism check: one of each family and the buffers' variants.
 DETERMINISM = [AGENTS[1], AGENTS[2], AGENTS[3], AGENTS[6], AGENTS[7]]
@@ -120,7 +124,8 @@ def test_state_dict_round_trips(setup) -> None:
     state = torch.load(blob, weights_only=True)
     _, _, _, twin, _ = make(*params, "seed=123")  # differently initialised
     twin.load_state_dict(state)
-    obs = buffer.sample(16).obs
+    sampled = buffer.sample(16)
+    obs = sampled.obs[:, 0] if hasattr(sampled, "mask") else sampled.obs  # windows: 1st steps
     assert torch.equal(agent.act(obs, deterministic=True), twin.act(obs, deterministic=True))
     assert torch.equal(agent.act(obs), twin.act(obs))  # exploration RNG state restored too
     batch = buffer.sample(16)
