@@ -29,7 +29,7 @@ AGENTS = [
     ("drqn", "CartPoleNoVel", ["algo.target_update_interval=2", "algo.recurrent_hidden=16"]),
     ("drqn", "CartPoleNoVel", ["algo.target_update_interval=2", "algo.recurrent_hidden=16",
                                "algo.cell=gru", "algo.double=true", "algo.dueling=true",
-                               "algo.n_step=3", "algo.burn_in=2"]),
+                               "algo.n_step=3", "algo.burn_in=2", "algo.normalize_obs=true"]),
 ]
 # The 2000-step determinism check: one of each family and the buffers' variants.
 DETERMINISM = [AGENTS[1], AGENTS[2], AGENTS[3], AGENTS[6], AGENTS[7]]

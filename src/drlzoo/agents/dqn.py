@@ -47,7 +47,9 @@ from drlzoo.agents.common import (
 )
 from drlzoo.buffers import Batch
 from drlzoo.config import require_positive, require_probability
+from drlzoo.errors import ConfigError
 from drlzoo.nets import DiscreteQNetwork, mlp_torso
+from drlzoo.nets.normalize import ObsNormalizer
 from drlzoo.ops.targets import hard_update_, make_target, soft_update_
 
 
@@ -63,6 +65,10 @@ class DQNConfig(OffPolicyConfig):
     max_grad_norm: float = 10.0
     huber: bool = True  # Huber loss; false: squared error
     adam_eps: float = 1e-8
+    # Running mean/std of vector observations, updated by training-stream ``act`` calls and
+    # frozen in evaluation; the buffer keeps raw observations, normalised when sampled with
+    # the current statistics (SB3's VecNormalize with replay; rl-zoo normalizes CartPoleNoVel).
+    normalize_obs: bool = False
 
     def check(self) -> None:
         super().check()
@@ -78,6 +84,18 @@ def linear_epsilon(progress: float, fraction: float, start: float, end: float) -
     if fraction <= 0:
         return end
     return start + (end - start) * min(progress / fraction, 1.0)
+
+
+def obs_normalizer(cfg: DQNConfig, obs_space: gym.Space, device: torch.device
+                   ) -> ObsNormalizer | None:
+    """The running observation statistics ``algo.normalize_obs`` asks for (vectors only)."""
+    if not cfg.normalize_obs:
+        return None
+    assert obs_space.shape is not None
+    if len(obs_space.shape) != 1:
+        raise ConfigError(f"algo.normalize_obs=true needs vector observations, got shape "
+                          f"{tuple(obs_space.shape)}: frames are scaled by the CNN; valid: false")
+    return ObsNormalizer(tuple(obs_space.shape)).to(device)
 
 
 def q_network(obs_space: gym.Space, n_actions: int, cfg: DQNConfig) -> DiscreteQNetwork:
@@ -110,6 +128,10 @@ class DQN:
         self.generator = make_generator(seed, device)
         self.updates = 0
         self.epsilon = cfg.exploration_initial_eps
+        self.obs_norm = obs_normalizer(cfg, obs_space, device)
+
+    def normalize(self, obs: Tensor) -> Tensor:
+        return obs if self.obs_norm is None else self.obs_norm(obs)
 
     def reset(self, evaluation: bool = False) -> None:
         """Epsilon-greedy keeps no per-episode state."""
@@ -123,7 +145,9 @@ class DQN:
 
     @torch.no_grad()
     def act(self, obs: Tensor, deterministic: bool = False) -> Tensor:
-        greedy = self.q(obs).argmax(dim=-1)
+        if self.obs_norm is not None and not deterministic:
+            self.obs_norm.rms.update(obs)
+        greedy = self.q(self.normalize(obs)).argmax(dim=-1)
         if deterministic:
             return greedy
         b = greedy.shape[0]
@@ -134,10 +158,11 @@ class DQN:
 
     def td_target(self, batch: Batch) -> Tensor:
         with torch.no_grad():
-            next_q = self.q_target(batch.next_obs)
+            next_obs = self.normalize(batch.next_obs)
+            next_q = self.q_target(next_obs)
             # Double DQN decouples selection (online net) from evaluation (target net),
             # which removes the max operator's upward bias.
-            selector = self.q(batch.next_obs) if self.cfg.double else next_q
+            selector = self.q(next_obs) if self.cfg.double else next_q
             next_action = selector.argmax(dim=-1, keepdim=True)
             next_value = next_q.gather(1, next_action).squeeze(1)
             return bellman_target(batch.reward, batch.terminated, batch.discount, next_value)
@@ -145,7 +170,7 @@ class DQN:
     def critic_loss(self, batch: Batch) -> tuple[Tensor, Tensor, Tensor]:
         """Returns ``(loss, |TD error| per sample, Q(s, a))``: the Q-network's TD loss."""
         y = self.td_target(batch)
-        q = self.q(batch.obs).gather(1, batch.action.long().unsqueeze(1)).squeeze(1)
+        q = self.q(self.normalize(batch.obs)).gather(1, batch.action.long().unsqueeze(1)).squeeze(1)
         td = q - y
         per_sample = F.huber_loss(q, y, reduction="none", delta=1.0) if self.cfg.huber else (
             td.pow(2)
@@ -173,15 +198,29 @@ class DQN:
         }
 
     def state_dict(self) -> dict[str, Any]:
-        return {
-            **save_parts(self, self.PARTS),
-            "generator": self.generator.get_state(),
-            "updates": self.updates,
-            "epsilon": self.epsilon,
-        }
+        return dqn_state(self)
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        load_parts(self, state, self.PARTS)
-        self.generator.set_state(state["generator"])
-        self.updates = int(state["updates"])
-        self.epsilon = float(state["epsilon"])
+        load_dqn_state(self, state)
+
+
+def dqn_state(agent: Any) -> dict[str, Any]:
+    """The state of a DQN-style agent: its parts, RNG, counters, epsilon, running stats."""
+    state = {
+        **save_parts(agent, agent.PARTS),
+        "generator": agent.generator.get_state(),
+        "updates": agent.updates,
+        "epsilon": agent.epsilon,
+    }
+    if agent.obs_norm is not None:
+        state["obs_norm"] = agent.obs_norm.state_dict()
+    return state
+
+
+def load_dqn_state(agent: Any, state: dict[str, Any]) -> None:
+    load_parts(agent, state, agent.PARTS)
+    agent.generator.set_state(state["generator"])
+    agent.updates = int(state["updates"])
+    agent.epsilon = float(state["epsilon"])
+    if agent.obs_norm is not None:
+        agent.obs_norm.load_state_dict(state["obs_norm"])

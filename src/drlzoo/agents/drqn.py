@@ -41,8 +41,8 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from drlzoo.agents.common import adam, load_parts, make_generator, save_parts
-from drlzoo.agents.dqn import DQNConfig, linear_epsilon
+from drlzoo.agents.common import adam, make_generator
+from drlzoo.agents.dqn import DQNConfig, dqn_state, linear_epsilon, load_dqn_state, obs_normalizer
 from drlzoo.buffers.sequence import SequenceBatch
 from drlzoo.config import require_nonnegative, require_positive
 from drlzoo.errors import ConfigError
@@ -139,9 +139,13 @@ class DRQN:
         self.generator = make_generator(seed, device)
         self.updates = 0
         self.epsilon = cfg.exploration_initial_eps
+        self.obs_norm = obs_normalizer(cfg, obs_space, device)
         # The recurrent state of each stream (False: training, True: evaluation); None is
         # the zero state of an episode start.
         self.states: dict[bool, RecurrentState | None] = {False: None, True: None}
+
+    def normalize(self, obs: Tensor) -> Tensor:
+        return obs if self.obs_norm is None else self.obs_norm(obs)
 
     # -- acting --------------------------------------------------------------------------------
     def reset(self, evaluation: bool = False) -> None:
@@ -173,7 +177,10 @@ class DRQN:
     @torch.no_grad()
     def act(self, obs: Tensor, deterministic: bool = False) -> Tensor:
         """One step of the stream (``deterministic``: evaluation's), carrying its state."""
-        q, self.states[deterministic] = self.q(obs.unsqueeze(1), self.states[deterministic])
+        if self.obs_norm is not None and not deterministic:
+            self.obs_norm.rms.update(obs)
+        q, self.states[deterministic] = self.q(self.normalize(obs).unsqueeze(1),
+                                               self.states[deterministic])
         greedy = q[:, 0].argmax(dim=-1)
         if deterministic:
             return greedy
@@ -195,7 +202,7 @@ class DRQN:
         c, burn = self.cfg, self.cfg.burn_in
         h0 = self.initial_state(batch)
         # [o_0, o'_0, .., o'_{L-1}]: L + 1 observations, one unroll per network.
-        unroll = torch.cat([batch.obs[:, :1], batch.next_obs], dim=1)
+        unroll = self.normalize(torch.cat([batch.obs[:, :1], batch.next_obs], dim=1))
         with torch.no_grad():
             q_target, _ = self.q_target(unroll, h0)
             h = h0
@@ -238,16 +245,8 @@ class DRQN:
     # -- checkpoints ---------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
         """No recurrent state: checkpoints are episode boundaries, where it is zero."""
-        return {
-            **save_parts(self, self.PARTS),
-            "generator": self.generator.get_state(),
-            "updates": self.updates,
-            "epsilon": self.epsilon,
-        }
+        return dqn_state(self)
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        load_parts(self, state, self.PARTS)
-        self.generator.set_state(state["generator"])
-        self.updates = int(state["updates"])
-        self.epsilon = float(state["epsilon"])
+        load_dqn_state(self, state)
         self.states = {False: None, True: None}

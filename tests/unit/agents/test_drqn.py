@@ -191,3 +191,36 @@ def test_acting_state_round_trips_through_the_flat_form() -> None:
                 torch.testing.assert_close(x, y)
         else:
             torch.testing.assert_close(back, state)
+
+
+@pytest.mark.parametrize("algo", ["drqn", "dqn"])
+def test_observation_statistics_follow_training_acts_only(algo: str) -> None:
+    """``algo.normalize_obs``: training-stream acts update the running statistics,
+    evaluation acts (deterministic) leave them frozen, and checkpoints carry them."""
+    from drlzoo.agents.dqn import DQN
+
+    tc = train_config(f"algo={algo}", "env=CartPoleNoVel", "algo.normalize_obs=true",
+                      "algo.hidden_sizes=[8]")
+    make = DRQN if algo == "drqn" else DQN
+    a = make(tc.algo, OBS, gym.spaces.Discrete(2), torch.device("cpu"), seed=0)
+    assert a.obs_norm is not None
+    for x in ([1.0, 0.1], [3.0, -0.1], [2.0, 0.0]):
+        a.act(torch.tensor([x]))
+    torch.testing.assert_close(a.obs_norm.rms.mean, torch.tensor([2.0, 0.0], dtype=torch.float64),
+                               atol=1e-3, rtol=0)
+    before = a.obs_norm.rms.mean.clone()
+    a.act(torch.tensor([[100.0, 100.0]]), deterministic=True)
+    torch.testing.assert_close(a.obs_norm.rms.mean, before)
+    twin = make(tc.algo, OBS, gym.spaces.Discrete(2), torch.device("cpu"), seed=1)
+    twin.load_state_dict(a.state_dict())
+    assert twin.obs_norm is not None
+    torch.testing.assert_close(twin.obs_norm.rms.var, a.obs_norm.rms.var)
+
+
+def test_normalize_obs_is_refused_for_frames() -> None:
+    from drlzoo.errors import ConfigError
+
+    tc = train_config("algo=drqn", "env=CartPoleNoVel", "algo.normalize_obs=true")
+    frames = gym.spaces.Box(0, 255, (1, 84, 84), np.uint8)
+    with pytest.raises(ConfigError, match=r"algo\.normalize_obs=true needs vector observations"):
+        DRQN(tc.algo, frames, gym.spaces.Discrete(6), torch.device("cpu"), seed=0)
