@@ -10,8 +10,9 @@ CartPoleNoVel (CartPole-v1 seeing cart position and pole angle only), four learn
   can be read off differences, the classic fix of a memory-less agent);
 - ``dqn_full``: ``algo=dqn env=CartPole``, the full state, for scale.
 
-All DQN runs use DQN's CartPole values (tuned/dqn_CartPole.yaml), so only the observations
-change. Each (learner, seed) is one ordinary ``python -m drlzoo.train`` run with one torch
+All DQN runs use DQN's CartPole values (tuned/dqn_CartPole.yaml); on CartPoleNoVel with the
+running observation normalisation DRQN has there too (tuned/dqn_CartPoleNoVel.yaml), so
+the masked learners differ only in memory. ``dqn_full`` is DQN's plain CartPole setting. Each (learner, seed) is one ordinary ``python -m drlzoo.train`` run with one torch
 thread; its summary and eval curve go to ``benchmarks/results/<name>/<learner>_seed<k>.json``
 when it finishes, and the report ``<name>.md`` and the curves ``<name>.png`` are rewritten.
 Runs whose JSON exists are skipped, so the same command continues an interrupted benchmark.

@@ -1,18 +1,28 @@
 # @package _global_
 # CartPoleNoVel (CartPole-v1 without velocities): the Atari values do not fit a task of a
-# few hundred thousand steps; DQN's CartPole values (tuned/dqn_CartPole.yaml) set the scale.
+# few hundred thousand steps. The scale follows DQN's CartPole values (tuned/dqn_CartPole.yaml)
+# and the choices below were checked by runs of 150,000 steps, seeds 1 and 2 (the issue-13
+# closing note lists them): without normalize_obs every variant tried (stored state, burn-in,
+# soft targets, faster epsilon) hovered near the memory-less plateau (150-300). The running
+# observation statistics make the small step-to-step changes of position and angle, from
+# which the LSTM infers the velocities, visible; SB3 rl-zoo normalizes CartPoleNoVel too
+# (`normalize: true` for RecurrentPPO). Double targets, lr 5e-4 and a target refresh every
+# 1,000 gradient steps (4,000 env steps) held the learned policy better than lr 1e-3 with
+# a refresh every 500.
 algo:
-  lr: 0.001
+  lr: 0.0005
   batch_size: 32
   buffer_size: 100000
   learning_starts: 1000
-  target_update_interval: 500
+  target_update_interval: 1000
   train_freq: 4
   gradient_steps: 1
   exploration_fraction: 0.1
   exploration_final_eps: 0.02
   hidden_sizes: [64]
   recurrent_hidden: 64
+  double: true
+  normalize_obs: true
 # The issue's budget (as SB3 rl-zoo's n_timesteps per env): `python -m drlzoo.train algo=drqn
 # env=CartPoleNoVel` runs 300,000 steps with no overrides.
 total_steps: 300000
