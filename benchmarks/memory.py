@@ -12,10 +12,12 @@ CartPoleNoVel (CartPole-v1 seeing cart position and pole angle only), four learn
 
 All DQN runs use DQN's CartPole values (tuned/dqn_CartPole.yaml); on CartPoleNoVel with the
 running observation normalisation DRQN has there too (tuned/dqn_CartPoleNoVel.yaml), so
-the masked learners differ only in memory. ``dqn_full`` is DQN's plain CartPole setting. Each (learner, seed) is one ordinary ``python -m drlzoo.train`` run with one torch
-thread; its summary and eval curve go to ``benchmarks/results/<name>/<learner>_seed<k>.json``
-when it finishes, and the report ``<name>.md`` and the curves ``<name>.png`` are rewritten.
-Runs whose JSON exists are skipped, so the same command continues an interrupted benchmark.
+the masked learners differ only in memory. ``dqn_full`` is DQN's plain CartPole setting.
+
+Each (learner, seed) is one ordinary ``python -m drlzoo.train`` run with one torch thread;
+its summary and eval curve go to ``benchmarks/results/<name>/<learner>_seed<k>.json`` when
+it finishes, and the report ``<name>.md`` and the curves ``<name>.png`` are rewritten. Runs
+whose JSON exists are skipped, so the same command continues an interrupted benchmark.
 """
 
 from __future__ import annotations
