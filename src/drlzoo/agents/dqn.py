@@ -150,11 +150,7 @@ class DQN:
         greedy = self.q(self.normalize(obs)).argmax(dim=-1)
         if deterministic:
             return greedy
-        b = greedy.shape[0]
-        explore = torch.rand(b, generator=self.generator, device=self.device) < self.epsilon
-        random = torch.randint(self.n_actions, (b,), generator=self.generator,
-                               device=self.device)
-        return torch.where(explore, random, greedy)
+        return epsilon_greedy(greedy, self.epsilon, self.n_actions, self.generator)
 
     def td_target(self, batch: Batch) -> Tensor:
         with torch.no_grad():
@@ -180,16 +176,7 @@ class DQN:
     def update(self, batch: Batch) -> dict[str, Tensor]:
         # The per-sample TD errors go back to the sampler (prioritized replay).
         loss, batch.td_errors, q = self.critic_loss(batch)
-        self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        grad_norm = nn.utils.clip_grad_norm_(self.q.parameters(), self.cfg.max_grad_norm)
-        self.optimizer.step()
-        self.updates += 1
-        if self.updates % self.cfg.target_update_interval == 0:
-            if self.cfg.tau >= 1.0:
-                hard_update_(self.q_target, self.q)
-            else:
-                soft_update_(self.q_target, self.q, self.cfg.tau)
+        grad_norm = q_learning_step(self, loss)
         return {
             "critic": loss.detach(),
             "q_mean": q.detach().mean(),
@@ -202,6 +189,33 @@ class DQN:
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         load_dqn_state(self, state)
+
+
+def epsilon_greedy(greedy: Tensor, epsilon: float, n_actions: int,
+                   generator: torch.Generator) -> Tensor:
+    """Each action replaced, with probability ``epsilon``, by a uniformly random one."""
+    b, device = greedy.shape[0], greedy.device
+    explore = torch.rand(b, generator=generator, device=device) < epsilon
+    random = torch.randint(n_actions, (b,), generator=generator, device=device)
+    return torch.where(explore, random, greedy)
+
+
+def q_learning_step(agent: Any, loss: Tensor) -> Tensor:
+    """One gradient step of a DQN-style agent on ``loss``: gradients clipped to
+    ``max_grad_norm``, then the target network copied (``tau = 1``) or Polyak-averaged every
+    ``target_update_interval`` steps. Returns the gradient norm before clipping."""
+    cfg = agent.cfg
+    agent.optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    grad_norm: Tensor = nn.utils.clip_grad_norm_(agent.q.parameters(), cfg.max_grad_norm)
+    agent.optimizer.step()
+    agent.updates += 1
+    if agent.updates % cfg.target_update_interval == 0:
+        if cfg.tau >= 1.0:
+            hard_update_(agent.q_target, agent.q)
+        else:
+            soft_update_(agent.q_target, agent.q, cfg.tau)
+    return grad_norm
 
 
 def dqn_state(agent: Any) -> dict[str, Any]:

@@ -39,16 +39,24 @@ from typing import Any
 import gymnasium as gym
 import torch
 import torch.nn.functional as F
-from torch import Tensor, nn
+from torch import Tensor
 
 from drlzoo.agents.common import adam, make_generator
-from drlzoo.agents.dqn import DQNConfig, dqn_state, linear_epsilon, load_dqn_state, obs_normalizer
+from drlzoo.agents.dqn import (
+    DQNConfig,
+    dqn_state,
+    epsilon_greedy,
+    linear_epsilon,
+    load_dqn_state,
+    obs_normalizer,
+    q_learning_step,
+)
 from drlzoo.buffers.sequence import SequenceBatch
 from drlzoo.config import require_nonnegative, require_positive
 from drlzoo.errors import ConfigError
 from drlzoo.nets import mlp_torso
 from drlzoo.nets.recurrent import RecurrentQNetwork, RecurrentState
-from drlzoo.ops.targets import hard_update_, make_target, soft_update_
+from drlzoo.ops.targets import make_target
 
 CELLS = ("lstm", "gru")
 
@@ -184,11 +192,7 @@ class DRQN:
         greedy = q[:, 0].argmax(dim=-1)
         if deterministic:
             return greedy
-        b = greedy.shape[0]
-        explore = torch.rand(b, generator=self.generator, device=self.device) < self.epsilon
-        random = torch.randint(self.n_actions, (b,), generator=self.generator,
-                               device=self.device)
-        return torch.where(explore, random, greedy)
+        return epsilon_greedy(greedy, self.epsilon, self.n_actions, self.generator)
 
     # -- learning ------------------------------------------------------------------------------
     def initial_state(self, batch: SequenceBatch) -> RecurrentState | None:
@@ -225,16 +229,7 @@ class DRQN:
         per_step = torch.where(mask > 0, per_step, torch.zeros_like(per_step))
         steps = mask.sum().clamp(min=1.0)
         loss = (batch.weights.unsqueeze(1) * per_step).sum() / steps
-        self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        grad_norm = nn.utils.clip_grad_norm_(self.q.parameters(), c.max_grad_norm)
-        self.optimizer.step()
-        self.updates += 1
-        if self.updates % c.target_update_interval == 0:
-            if c.tau >= 1.0:
-                hard_update_(self.q_target, self.q)
-            else:
-                soft_update_(self.q_target, self.q, c.tau)
+        grad_norm = q_learning_step(self, loss)
         return {
             "critic": loss.detach(),
             "q_mean": (q.detach() * mask).sum() / steps,
