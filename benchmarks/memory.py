@@ -119,7 +119,8 @@ def write_report(name: str, argv: list[str]) -> Path:
     out_dir = RESULTS / name
     runs = load(out_dir)
     records = [r for recs in runs.values() for r in recs]
-    machines = sorted({f"{r['machine']}, {r['parallel_runs']} run(s) at a time" for r in records})
+    machines = sorted({f"{r['machine']}, {r['parallel_runs']} run(s) of this benchmark at a time"
+                       for r in records})
     commits = ", ".join(sorted({r["commit"] for r in records}))
     lines = [
         "# Memory benchmark: CartPoleNoVel",
@@ -127,6 +128,8 @@ def write_report(name: str, argv: list[str]) -> Path:
         f"- Command (latest invocation): `python benchmarks/memory.py {' '.join(argv)}`; "
         "each run's own command is in its JSON",
         *[f"- Machine: {m}" for m in machines],
+        "- Other jobs may have shared the cores (each session's notes in benchmarks/README.md "
+        "say which); wall times and steps/s are loaded figures",
         f"- drlzoo commits of the runs: {commits or '—'}; one torch thread per run",
         "- Score: the final deterministic evaluation (10 episodes) at the last step; the "
         "median and the per-seed values over seeds. Best: the best evaluation of the run "
