@@ -56,12 +56,25 @@ class SequenceBatch:
 
 
 class _StoredStates:
-    """Per-slot recurrent states (R2D2's stored state); nothing when ``state_size == 0``."""
+    """What both window buffers share: per-slot recurrent states (R2D2's stored state;
+    nothing when ``state_size == 0``), uniform window weights, and no priorities."""
 
     def __init__(self, capacity: int, state_size: int, device: torch.device) -> None:
         self.state_size = state_size
         self.states = torch.zeros(capacity if state_size else 0, state_size, device=device)
         self._pending: Tensor | None = None
+        self._ones: Tensor | None = None  # uniform importance weights, made once per size
+
+    def _uniform_weights(self, batch_size: int, device: torch.device) -> Tensor:
+        if self._ones is None or self._ones.shape[0] != batch_size:
+            self._ones = torch.ones(batch_size, device=device)
+        return self._ones
+
+    def update_priorities(self, indices: Tensor, td_errors: Tensor) -> None:
+        """Uniform windows: no priorities."""
+
+    def set_progress(self, fraction: float) -> None:
+        """Nothing to anneal."""
 
     def note_state(self, state: Tensor) -> None:
         """The state the next ``add``'s step was acted from."""
@@ -110,7 +123,6 @@ class SequenceReplayBuffer(_StoredStates):
         self.generator = torch.Generator(device=self.device)
         self.generator.manual_seed(seed)
         self._offsets = torch.arange(seq_len, device=self.device)
-        self._ones: Tensor | None = None  # uniform importance weights, made once per size
         self._new_episode = True  # the next add starts an episode
 
     def __len__(self) -> int:
@@ -149,21 +161,14 @@ class SequenceReplayBuffer(_StoredStates):
         start = torch.randint(len(self.steps), (batch_size,), generator=self.generator,
                               device=self.device)
         slots, mask = self.window_slots(start)
-        if self._ones is None or self._ones.shape[0] != batch_size:
-            self._ones = torch.ones(batch_size, device=self.device)
         s = self.steps
         return SequenceBatch(
             obs=s.obs[slots], action=s.action[slots], reward=s.reward[slots],
             next_obs=s.next_obs[slots], terminated=s.terminated[slots],
             discount=s.discount[slots], mask=mask.float(),
-            weights=self._ones, indices=start, state=self._state_at(start),
+            weights=self._uniform_weights(batch_size, self.device), indices=start,
+            state=self._state_at(start),
         )
-
-    def update_priorities(self, indices: Tensor, td_errors: Tensor) -> None:
-        """Uniform windows: no priorities."""
-
-    def set_progress(self, fraction: float) -> None:
-        """Nothing to anneal."""
 
     def state_dict(self) -> dict[str, Any]:
         n = len(self.steps)
@@ -200,7 +205,6 @@ class FrameSequenceReplayBuffer(_StoredStates):
                                             n_step=1, gamma=gamma)
         self.seq_len, self.capacity, self.device = seq_len, capacity, self.steps.device
         self._offsets = torch.arange(seq_len, device=self.device)
-        self._ones: Tensor | None = None
         super().__init__(capacity, state_size, self.device)
 
     def __len__(self) -> int:
@@ -229,8 +233,6 @@ class FrameSequenceReplayBuffer(_StoredStates):
         start = self.steps.sample(batch_size).indices  # uniform over valid start slots
         slots, mask = self.window_slots(start)
         b = self.steps.batch_at(slots.flatten())
-        if self._ones is None or self._ones.shape[0] != batch_size:
-            self._ones = torch.ones(batch_size, device=self.device)
         shape = slots.shape
 
         def win(x: Tensor) -> Tensor:
@@ -239,14 +241,9 @@ class FrameSequenceReplayBuffer(_StoredStates):
         return SequenceBatch(
             obs=win(b.obs), action=win(b.action), reward=win(b.reward),
             next_obs=win(b.next_obs), terminated=win(b.terminated), discount=win(b.discount),
-            mask=mask.float(), weights=self._ones, indices=start, state=self._state_at(start),
+            mask=mask.float(), weights=self._uniform_weights(batch_size, self.device),
+            indices=start, state=self._state_at(start),
         )
-
-    def update_priorities(self, indices: Tensor, td_errors: Tensor) -> None:
-        """Uniform windows: no priorities."""
-
-    def set_progress(self, fraction: float) -> None:
-        """Nothing to anneal."""
 
     def state_dict(self) -> dict[str, Any]:
         n = self.steps.filled
