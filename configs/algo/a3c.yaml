@@ -11,7 +11,8 @@ defaults:
 
 name: a3c
 workers: 16                 # 16 actor-learner threads on one machine (Sec. 5): use your cores
-backend: processes          # torch.multiprocessing worker processes on this machine
+backend: processes          # processes: on this machine (torch.multiprocessing); ray: Ray actors
+ray_address: null           # backend=ray: a cluster to join (auto, host:port); null: a local one
 num_envs: 1                 # one env per actor-learner (Algorithm S3)
 n_steps: 5                  # t_max = 5 steps per update
 gamma: 0.99                 # discount

@@ -9,6 +9,9 @@ one agent protocol and naming its loop and storage in ``drlzoo.registry``.
 - ``OnPolicyAgent``: acts for rollouts and learns from them (``loops/on_policy.py``).
 - ``HogwildAgent``: an on-policy agent whose worker processes share its parameters
   (``loops/asynchronous.py``).
+- ``ParameterServerAgent``: an on-policy agent whose remote actors compute gradients that
+  its learner applies (``loops/ray_workers.py``); ``AsyncAgent``: both, what the
+  asynchronous loop's two backends need.
 - ``RecurrentActor``: an agent with memory (DRQN), whose acting state the off-policy loop
   hands to the storage with each transition (R2D2's stored state).
 - ``ReplayStorage``: what the off-policy loop needs from a replay buffer;
@@ -118,6 +121,34 @@ class HogwildAgent(OnPolicyAgent, Protocol):
     def sync(self) -> None:
         """Copy the shared parameters into the local copy (before each rollout)."""
         ...
+
+
+@runtime_checkable
+class ParameterServerAgent(OnPolicyAgent, Protocol):
+    """An on-policy learner whose actors share no memory with it (A3C on Ray): each actor
+    builds an agent of the same class, loads the weights it is sent, rolls out and computes
+    a gradient; the learner applies the gradients in the order they arrive."""
+
+    def weights(self) -> Tensor:
+        """The learner's parameters, flat (sent to an actor with each call)."""
+        ...
+
+    def load_weights(self, weights: Tensor) -> None:
+        """Actor side: act and compute gradients at ``weights`` from now on."""
+        ...
+
+    def gradient(self, batch: RolloutBatch) -> tuple[Tensor, dict[str, Tensor]]:
+        """Actor side: the flat gradient of the loss on one rollout, and detached metrics."""
+        ...
+
+    def apply_gradient(self, gradient: Tensor) -> Tensor:
+        """Learner side: one optimizer step with an actor's gradient; returns its norm."""
+        ...
+
+
+@runtime_checkable
+class AsyncAgent(HogwildAgent, ParameterServerAgent, Protocol):
+    """What the asynchronous loop asks of an agent: either backend can run it."""
 
 
 @runtime_checkable

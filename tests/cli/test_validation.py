@@ -16,6 +16,7 @@ DQN = ["algo=dqn", "env=CartPole"]
 A2C = ["algo=a2c", "env=CartPole"]
 TRPO = ["algo=trpo", "env=CartPole"]
 A3C = ["algo=a3c", "env=CartPole"]
+A3C_RAY = [*A3C, "algo.backend=ray"]
 DDPG = ["algo=ddpg", "env=Pendulum"]
 SAC = ["algo=sac", "env=Pendulum"]
 DRQN = ["algo=drqn", "env=CartPoleNoVel"]
@@ -48,7 +49,8 @@ BAD = [
     (A2C, "algo.max_grad_norm=0", "algo.max_grad_norm must be > 0, got 0"),
     (A2C, "algo.rms_prop_alpha=1.5", "algo.rms_prop_alpha must be in [0, 1], got 1.5"),
     (A3C, "algo.workers=0", "algo.workers must be > 0, got 0"),
-    (A3C, "algo.backend=ray", "algo.backend=ray is not built yet"),
+    (A3C, "algo.ray_address=auto", "algo.ray_address=auto applies to algo.backend=ray only"),
+    (A3C_RAY, "algo.normalize_obs=true", "algo.normalize_obs is not supported by algo.backend=ray"),
     (A3C, "algo.backend=threads", "algo.backend must be one of processes, ray, got 'threads'"),
     (A3C, "algo.num_envs=2", "algo.num_envs must be 1 for algo=a3c, got 2"),
     (A3C, "algo.vector=async", "algo.vector does not apply to algo=a3c"),

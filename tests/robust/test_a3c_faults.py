@@ -7,6 +7,7 @@ resumes do: which worker's update lands first is up to the scheduler.)"""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import re
@@ -148,15 +149,22 @@ def test_ctrl_c_to_the_group_stops_every_worker_and_exits_130(tmp_path: Path) ->
     assert load(run_dir)["loop"]["counters"]["step"] == summary["steps_done"]
 
 
-@pytest.mark.parametrize("override,expected", [
+NO_RAY = pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="the [ray] extra")
+
+
+@pytest.mark.parametrize("overrides,expected", [
     ("algo.workers=0", "algo.workers must be > 0, got 0"),
-    ("algo.backend=ray", "algo.backend=ray is not built yet"),
     ("device=cuda", "device=cuda: algo=a3c runs on the CPU only"),
+    # ray.init would wait for minutes there: the address is probed first (a closed port).
+    pytest.param("algo.backend=ray algo.ray_address=127.0.0.1:1",
+                 "algo.ray_address=127.0.0.1:1: no Ray cluster answers at 127.0.0.1:1 "
+                 "(Connection refused)", marks=NO_RAY),
 ])
 def test_bad_a3c_settings_are_refused_before_any_worker_starts(
-    override: str, expected: str, tmp_path: Path
+    overrides: str, expected: str, tmp_path: Path
 ) -> None:
     run_dir = tmp_path / "run"
-    proc = run([*TRAIN, *A3C, override, f"hydra.run.dir={run_dir}"], cwd=tmp_path, timeout=120)
+    proc = run([*TRAIN, *A3C, *overrides.split(), f"hydra.run.dir={run_dir}"], cwd=tmp_path,
+               timeout=120)
     one_error(proc, expected)  # exit status 2, one line, no traceback
     assert not run_dir.exists(), "a refused run leaves no run dir behind"

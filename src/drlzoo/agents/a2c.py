@@ -66,14 +66,13 @@ def a2c_optimizer(policy: nn.Module, value: nn.Module, cfg: A2CConfig) -> Clippe
     )
 
 
-def a2c_step(
+def a2c_backward(
     policy: CategoricalPolicy | DiagGaussianPolicy, value: ValueHead,
     optimizer: ClippedRMSprop, batch: RolloutBatch, advantages: Tensor, cfg: A2CConfig,
 ) -> dict[str, Tensor]:
-    """One update on one rollout: the single loss of the module docstring, its gradient at
-    the networks' parameters, one clipped RMSprop step (of those parameters, or of the shared
-    ones an A3C worker's optimizer steps). Returns the detached terms and the gradient norm
-    before clipping."""
+    """The gradient of the single loss of the module docstring on one rollout, at the
+    networks' parameters, into ``optimizer.grads`` (replacing what was there); returns the
+    detached terms. A3C's Ray actors stop here and ship the gradient (``agents/a3c.py``)."""
     log_prob, entropy_per_sample = policy.log_prob_entropy(batch.obs, batch.actions)
     policy_loss, value_loss, entropy = a2c_losses(
         log_prob, entropy_per_sample, value(batch.obs), advantages, batch.returns
@@ -81,13 +80,20 @@ def a2c_step(
     loss = policy_loss + cfg.vf_coef * value_loss - cfg.ent_coef * entropy
     optimizer.zero_grad()
     loss.backward()
+    return {"actor": policy_loss.detach(), "critic": value_loss.detach(),
+            "entropy": entropy.detach()}
+
+
+def a2c_step(
+    policy: CategoricalPolicy | DiagGaussianPolicy, value: ValueHead,
+    optimizer: ClippedRMSprop, batch: RolloutBatch, advantages: Tensor, cfg: A2CConfig,
+) -> dict[str, Tensor]:
+    """One update on one rollout: ``a2c_backward``, then one clipped RMSprop step (of those
+    parameters, or of the shared ones an A3C worker's optimizer steps). Returns the detached
+    terms and the gradient norm before clipping."""
+    metrics = a2c_backward(policy, value, optimizer, batch, advantages, cfg)
     grad_norm = optimizer.step()  # norm before clipping
-    return {
-        "actor": policy_loss.detach(),
-        "critic": value_loss.detach(),
-        "entropy": entropy.detach(),
-        "grad_norm": grad_norm.detach(),
-    }
+    return {**metrics, "grad_norm": grad_norm.detach()}
 
 
 class A2C(RolloutActor):

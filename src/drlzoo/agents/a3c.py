@@ -28,6 +28,15 @@ statistics and the rollout store are A2C's (``a2c_step``, ``RolloutActor``,
 ``buffers/rollout.py``); this file adds only the sharing. Policy and value are separate
 networks under one loss and one set of statistics, as in A2C; the paper shares the torso of
 its Atari network (image observations are not supported yet).
+
+``algo.backend=ray`` (``loops/ray_workers.py``) runs the same Algorithm S3 across machines,
+where no memory is shared: step 4 happens in a Ray actor (``gradient``: A2C's loss through
+``a2c_backward``, at the weights it was sent, ``load_weights``), and step 5 in the learner
+(``apply_gradient``: the same clipped RMSprop step, with the learner's statistics, which
+are then the only ones), one arriving gradient at a time: an asynchronous parameter server.
+(Sec. 4 runs the actor-learners as threads of one machine "instead of using separate
+machines and a parameter server", as Gorila did, Nair et al. 2015; across machines the
+learner takes that parameter server's place again.)
 """
 
 from __future__ import annotations
@@ -40,7 +49,7 @@ import torch
 from omegaconf import MISSING
 from torch import Tensor
 
-from drlzoo.agents.a2c import A2CConfig, a2c_optimizer, a2c_step
+from drlzoo.agents.a2c import A2CConfig, a2c_backward, a2c_optimizer, a2c_step
 from drlzoo.agents.onpolicy_common import RolloutActor
 from drlzoo.buffers.rollout import RolloutBatch
 from drlzoo.config import require_positive
@@ -54,17 +63,23 @@ class A3CConfig(A2CConfig):
     """A2C's keys (``num_envs`` is the envs of one worker: 1, as in the paper), plus:"""
 
     workers: int = MISSING  # actor-learner processes (the paper: 16 threads)
-    backend: str = "processes"  # processes: torch.multiprocessing on this machine
+    backend: str = "processes"  # processes: torch.multiprocessing on this machine; ray: actors
+    ray_address: str | None = None  # backend=ray: a cluster (auto, host:port); None: a local one
 
     def check(self) -> None:
         super().check()
         require_positive("algo", workers=self.workers)
-        if self.backend == "ray":
-            raise ConfigError("algo.backend=ray is not built yet (workers across machines "
-                              "come later); use algo.backend=processes")
         if self.backend not in BACKENDS:
             raise ConfigError(f"algo.backend must be one of {', '.join(BACKENDS)}, "
                               f"got {self.backend!r}")
+        if self.ray_address is not None and self.backend != "ray":
+            raise ConfigError(f"algo.ray_address={self.ray_address} applies to algo.backend=ray "
+                              f"only (algo.backend={self.backend})")
+        if self.backend == "ray" and self.normalize_obs:
+            # The processes share one set of statistics in memory; actors would each keep
+            # their own, to be merged by the learner and sent back. Not built yet.
+            raise ConfigError("algo.normalize_obs is not supported by algo.backend=ray yet "
+                              "(algo.backend=processes supports it)")
         if self.num_envs != 1:
             raise ConfigError(
                 f"algo.num_envs must be 1 for algo=a3c, got {self.num_envs}: each worker "
@@ -122,3 +137,26 @@ class A3C(RolloutActor):
     def update(self, batch: RolloutBatch) -> dict[str, Tensor]:
         return a2c_step(self.policy, self.value, self.optimizer, batch, self.advantages(batch),
                         self.cfg)
+
+    # -- algo.backend=ray: a parameter server and its actors (loops/ray_workers.py) ------------
+    def weights(self) -> Tensor:
+        """theta, flat: what the learner sends an actor with each call."""
+        return self.optimizer.flat
+
+    def load_weights(self, weights: Tensor) -> None:
+        """Actor side: theta' <- the theta it was sent (Algorithm S3, step 1)."""
+        self.optimizer.local.copy_(weights)
+
+    def gradient(self, batch: RolloutBatch) -> tuple[Tensor, dict[str, Tensor]]:
+        """Actor side: the gradient of A2C's loss at theta' (flat, one tensor, before
+        clipping: the learner clips it, as ``update`` would) and the loss terms."""
+        metrics = a2c_backward(self.policy, self.value, self.optimizer, batch,
+                               self.advantages(batch), self.cfg)
+        return self.optimizer.grads.clone(), metrics
+
+    def apply_gradient(self, gradient: Tensor) -> Tensor:
+        """Learner side: one clipped RMSprop step of theta with an actor's gradient, the
+        step ``update`` takes after its own backward pass; returns the norm before
+        clipping."""
+        self.optimizer.grads.copy_(gradient)
+        return self.optimizer.step()

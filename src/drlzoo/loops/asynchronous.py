@@ -1,6 +1,13 @@
 """The asynchronous loop: A3C's actor-learners as Hogwild worker processes on one machine
 (Mnih et al. 2016, "Asynchronous Methods for Deep Reinforcement Learning", Sec. 4 and
-Algorithm S3; Recht et al. 2011, "Hogwild!").
+Algorithm S3; Recht et al. 2011, "Hogwild!"), or as Ray actors whose gradients a learner
+applies (``algo.backend=ray``, ``loops/ray_workers.py``).
+
+Backends. ``AsyncLoop`` is the same for both: evaluation, logging, checkpoints, signals and
+when to pause. Where the workers run and how their updates reach theta is a
+``WorkerBackend``: ``ProcessWorkers`` here (what the rest of this docstring describes), or
+``ray_workers.RayWorkers``. Both run the same worker-side steps (``collect_with_returns``
+and A2C's loss), so they differ in where a gradient is applied, not in the maths.
 
 Workers. ``algo.workers`` processes, started with the spawn method: nothing is inherited
 by fork, which keeps it CUDA-safe and copies no lock that a thread of the main process
@@ -61,7 +68,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from multiprocessing import connection as mp_connection
 from multiprocessing.connection import Connection
-from typing import Any
+from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
@@ -75,7 +82,7 @@ from drlzoo.errors import DrlzooError, NonFiniteError, RunFailedError
 from drlzoo.loops.common import LoopBase, LoopState, MetricMeans, check_finite
 from drlzoo.loops.evaluation import obs_tensor
 from drlzoo.loops.on_policy import crossed
-from drlzoo.protocols import HogwildAgent, OnPolicyAgent
+from drlzoo.protocols import AsyncAgent, HogwildAgent, OnPolicyAgent
 from drlzoo.runs.control import CHECKPOINT_SIGNAL, STOP_SIGNALS, RunControl
 from drlzoo.runs.logger import RunLogger
 
@@ -143,6 +150,16 @@ def collect(agent: OnPolicyAgent, w: WorkerEnv, rollout: RolloutBuffer, n_steps:
     return values[-1:], ended
 
 
+def collect_with_returns(agent: OnPolicyAgent, w: WorkerEnv, rollout: RolloutBuffer, algo: Any
+                         ) -> tuple[float, int] | None:
+    """Algorithm S3's steps 2 and 3 as every worker runs them, a process or a Ray actor:
+    ``collect``, then the n-step returns and advantages (GAE(lambda) with ``gae_lambda <
+    1``) in ``rollout``. Returns the ended episode's (return, length), if any."""
+    last_value, ended = collect(agent, w, rollout, algo.n_steps)
+    rollout.compute_returns_and_advantages(last_value, algo.gamma, algo.gae_lambda)
+    return ended
+
+
 # Slots of the shared arrays; each has one writer, so nothing needs a lock (module docstring).
 STOP, RUNNING = 0, 1  # control: written by the main process only
 STEPS, UPDATES, PARKED = 0, 1, 2  # progress[3 * worker + slot]: written by that worker only
@@ -171,7 +188,7 @@ class _Shared:
         return os.getppid() == self.parent
 
 
-def _one_line(e: BaseException) -> str:
+def one_line(e: BaseException) -> str:
     """The last line of a traceback, ``Type: message`` (a drlzoo error: its message), cut to
     its first line."""
     text = str(e).strip()
@@ -193,7 +210,7 @@ def _worker_main(index: int, seed: int, sh: _Shared, conn: Connection) -> None:
         # The full traceback for the log, unless it is one of drlzoo's explained errors.
         tb = None if isinstance(e, DrlzooError) else traceback.format_exc()[-MAX_TEXT:]
         with contextlib.suppress(OSError):  # a main process that is gone reads nothing
-            conn.send(("error", index, type(e).__name__, _one_line(e), tb))
+            conn.send(("error", index, type(e).__name__, one_line(e), tb))
         raise SystemExit(1) from None  # exit status 1, without a second traceback
     finally:
         conn.close()
@@ -226,8 +243,7 @@ def _work(index: int, seed: int, sh: _Shared, conn: Connection) -> None:
                 _park(sh, mine)
                 continue
             agent.sync()
-            last_value, ended = collect(agent, w, rollout, algo.n_steps)
-            rollout.compute_returns_and_advantages(last_value, algo.gamma, algo.gae_lambda)
+            ended = collect_with_returns(agent, w, rollout, algo)
             update_metrics = agent.update(rollout.get())
             progress[mine + STEPS] += rollout.pos  # counted once applied (module docstring)
             progress[mine + UPDATES] += 1
@@ -248,15 +264,53 @@ def _work(index: int, seed: int, sh: _Shared, conn: Connection) -> None:
         env.close()
 
 
-class AsyncLoop(LoopBase):
-    """Runs ``algo.workers`` Hogwild workers of one agent for ``cfg.total_steps`` env steps,
-    summed over the workers. Each worker finishes the rollout it is in, so ``steps_done`` may
-    exceed ``total_steps`` by less than ``workers * n_steps``."""
+class WorkerBackend(Protocol):
+    """Where the asynchronous loop's actor-learners run and how their updates reach theta:
+    ``ProcessWorkers`` (Hogwild processes on this machine, below) or
+    ``ray_workers.RayWorkers`` (Ray actors and a parameter server, ``algo.backend=ray``).
+    Everything else, evaluation, TensorBoard, progress, ``summary.json``, checkpoints,
+    signals and when to pause, is ``AsyncLoop``'s, the same for both.
 
-    agent_protocol = HogwildAgent
-    agent: HogwildAgent
+    The loop calls ``start`` once; ``poll`` until every worker is in ``ready``; ``go``;
+    then ``poll`` over and over, ``pause`` and ``go`` around each evaluation and
+    checkpoint, and ``stop`` however the run ends."""
+
+    ready: dict[int, tuple[int, int]]  # worker -> (pid, torch threads), as it reported
+
+    def start(self) -> None:
+        """Start every worker (a worker does no update before the first ``go``)."""
+        ...
+
+    def poll(self, timeout: float) -> None:
+        """Take what the workers sent, waiting up to ``timeout`` s for the first of it:
+        record their episodes and metrics on the loop, bring ``loop.state.step`` and
+        ``updates`` up to date, and raise ``RunFailedError`` for a worker that failed."""
+        ...
+
+    def go(self) -> None:
+        """Let the workers update theta (again)."""
+        ...
+
+    def pause(self) -> bool:
+        """Stop theta and the counters from moving; False if a stop signal came first."""
+        ...
+
+    def stop(self, clean: bool) -> None:
+        """Stop every worker; none is left running. ``clean``: the run ended normally, so
+        take the workers' last updates and fail if one of them failed meanwhile."""
+        ...
+
+
+class AsyncLoop(LoopBase):
+    """Runs ``algo.workers`` actor-learners of one agent for ``cfg.total_steps`` env steps,
+    summed over the workers, on the backend ``algo.backend`` names. Each worker finishes the
+    rollout it is in, so ``steps_done`` may exceed ``total_steps`` by less than
+    ``workers * n_steps``."""
+
+    agent_protocol = AsyncAgent
+    agent: AsyncAgent
     env: gym.Env
-    cpu_only = True  # the workers share CPU memory
+    cpu_only = True  # the workers share CPU memory (processes), or ship CPU tensors (Ray)
 
     @staticmethod
     def make_env(cfg: Any) -> gym.Env:
@@ -267,10 +321,21 @@ class AsyncLoop(LoopBase):
     def spaces(env: gym.Env) -> tuple[gym.Space, gym.Space]:
         return env.observation_space, env.action_space
 
+    @staticmethod
+    def connect(cfg: Any) -> contextlib.AbstractContextManager[None]:
+        """``algo.backend=ray``: a Ray cluster, joined or started before the run dir is
+        written (an unreachable address or a missing extra is then a refusal), shut down
+        or left after the run (``ray_workers.ray_cluster``)."""
+        if cfg.algo.backend == "ray":
+            from drlzoo.loops.ray_workers import ray_cluster  # only with the [ray] extra
+
+            return ray_cluster(cfg.algo)
+        return contextlib.nullcontext()
+
     def __init__(
         self,
         cfg: Any,
-        agent: HogwildAgent,
+        agent: AsyncAgent,
         env: gym.Env,
         eval_env: gym.Env,
         storage: RolloutBuffer,  # one worker's store; each worker makes its own like it
@@ -281,26 +346,38 @@ class AsyncLoop(LoopBase):
     ) -> None:
         super().__init__(cfg, agent, env, eval_env, storage, logger, device, checkpoint_fn,
                          control)
-        # Shared before anything else happens to the agent: a resume then restores the
-        # checkpoint into the shared tensors, and no statistic is created later, in one
-        # worker only.
-        self._agent_state = agent.share_memory_()
-        self._procs: list[Any] = []  # mp.Process
-        self._ready: dict[int, tuple[int, int]] = {}  # worker -> (pid, torch threads)
+        self.workers: WorkerBackend
+        if cfg.algo.backend == "ray":
+            from drlzoo.loops.ray_workers import RayWorkers
+
+            self.workers = RayWorkers(self)
+        else:
+            self.workers = ProcessWorkers(self)
 
     @property
     def worker_pids(self) -> list[int]:
-        return [self._ready[i][0] for i in sorted(self._ready)]
+        ready = self.workers.ready
+        return [ready[i][0] for i in sorted(ready)]
 
     @property
     def worker_threads(self) -> list[int]:
         """``torch.get_num_threads()`` in each worker, as it reported when ready."""
-        return [self._ready[i][1] for i in sorted(self._ready)]
+        ready = self.workers.ready
+        return [ready[i][1] for i in sorted(ready)]
 
     def checkpoint(self) -> None:
         if self.checkpoint_fn is not None:
             self.checkpoint_fn()
         self.last_checkpoint_step = self.state.step
+
+    def record_episode(self, step: int, ret: float, length: int) -> None:
+        """A worker's finished episode, at the global step its last update was counted at."""
+        s = self.state
+        s.episodes += 1
+        s.last_episode_return = ret
+        self.logger.scalars({"train/episode_return": ret,
+                             "train/episode_length": float(length)}, step)
+        self.logger.postfix(ret=ret)
 
     # -- the loop ------------------------------------------------------------------------------
     def run(self) -> LoopState:
@@ -310,12 +387,12 @@ class AsyncLoop(LoopBase):
             torch.set_num_threads(1)
         finished = clean = False
         try:
-            self._start_workers()
+            self.workers.start()
             finished = self._train()
             clean = True
         finally:
             try:
-                self._stop_workers(clean)
+                self.workers.stop(clean)
             finally:
                 torch.set_num_threads(threads)
         if finished:
@@ -324,16 +401,16 @@ class AsyncLoop(LoopBase):
 
     def _train(self) -> bool:
         """Until ``total_steps`` or ``eval.stop_return`` (True), or a stop signal (False)."""
-        cfg, s, control = self.cfg, self.state, self.control
+        cfg, s, control, workers = self.cfg, self.state, self.control, self.workers
         if not self._wait_ready():
             self.stop_requested(s.eval_pending)  # a pending evaluation stays pending
             return False
-        self.run_pending_evaluation()  # the workers wait for it: they start parked
-        self._control[RUNNING] = 1
+        self.run_pending_evaluation()  # the workers wait for it: no update before go()
+        workers.go()
         t_log, step_log = time.perf_counter(), s.step
         mark = s.step
         while True:
-            self._poll(0.02)
+            workers.poll(0.02)
             before, mark = mark, s.step
             if crossed(before, s.step, cfg.log.every):
                 t_log, step_log = self.log_scalars(t_log, step_log)
@@ -347,7 +424,7 @@ class AsyncLoop(LoopBase):
                 return True
             ckpt_due = crossed(before, s.step, cfg.checkpoint.every)
             if eval_due or ckpt_due or control.checkpoint_requested:
-                if not self._pause():  # a stop signal came while the workers were parking
+                if not workers.pause():  # a stop signal came while the workers were parking
                     self.stop_requested(eval_due)
                     return False
                 if eval_due:
@@ -357,19 +434,48 @@ class AsyncLoop(LoopBase):
                 if ckpt_due or control.checkpoint_requested:
                     self.checkpoint()
                     self.after_checkpoint_request()
-                mark = s.step  # the steps of the parking belong to no other window
-                self._control[RUNNING] = 1
+                mark = s.step  # the steps of the pause belong to no other window
+                workers.go()
 
-    def _start_workers(self) -> None:
-        cfg, s = self.cfg, self.state
+    def _wait_ready(self) -> bool:
+        """Wait until every worker has built its env and agent; False if a stop signal came
+        first."""
+        n = self.cfg.algo.workers
+        while len(self.workers.ready) < n:
+            if self.control.stop_signal is not None:
+                return False
+            self.workers.poll(0.05)
+        threads = sorted(set(self.worker_threads))
+        log.info("a3c: %d workers (pids %s), %s torch thread(s) each", n,
+                 ", ".join(map(str, self.worker_pids)), "/".join(map(str, threads)))
+        return True
+
+
+class ProcessWorkers:
+    """``algo.backend=processes``: Hogwild worker processes on this machine (the module
+    docstring): theta, the statistics and the counters in shared memory, a pipe per worker
+    for its messages."""
+
+    def __init__(self, loop: AsyncLoop) -> None:
+        self.loop = loop
+        # Shared before anything else happens to the agent: a resume then restores the
+        # checkpoint into the shared tensors, and no statistic is created later, in one
+        # worker only.
+        self._agent_state = loop.agent.share_memory_()
+        self._procs: list[Any] = []  # mp.Process
+        self._readers: dict[Connection, int] = {}
+        self.ready: dict[int, tuple[int, int]] = {}
+
+    def start(self) -> None:
+        cfg, s = self.loop.cfg, self.loop.state
         ctx = mp.get_context("spawn")
         n = cfg.algo.workers
         self._control = ctx.RawArray("b", 2)  # stop = running = 0: the workers start parked
         self._progress = ctx.RawArray("q", 3 * n)
         self._base = (s.step, s.updates)
-        self._readers: dict[Connection, int] = {}
-        self._ready = {}
-        shared = _Shared(cfg, type(self.agent), self._agent_state, self._control,
+        self._readers = {}
+        self.ready = {}
+        shared = _Shared(cfg, type(self.loop.agent), self._agent_state, self._control,
                          self._progress, self._base, os.getpid())
         # Block the signals the workers ignore while they start: the mask is inherited, so
         # none can land before a worker ignores it; the main process then gets any that came
@@ -387,36 +493,27 @@ class AsyncLoop(LoopBase):
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
-    def _wait_ready(self) -> bool:
-        """Wait until every worker has built its env and agent; False if a stop signal came
-        first."""
-        while len(self._ready) < len(self._procs):
-            if self.control.stop_signal is not None:
-                return False
-            self._poll(0.05)
-        threads = sorted(set(self.worker_threads))
-        log.info("a3c: %d workers (pids %s), %s torch thread(s) each", len(self._procs),
-                 ", ".join(map(str, self.worker_pids)), "/".join(map(str, threads)))
-        return True
+    def go(self) -> None:
+        self._control[RUNNING] = 1
 
-    def _pause(self) -> bool:
-        """Park every worker after its current update; False if a stop signal came first."""
+    def pause(self) -> bool:
+        """Park every worker after its current update, so that an evaluation or a checkpoint
+        sees one theta at one step count."""
         self._control[RUNNING] = 0
         while True:
             parked = self._progress[PARKED::3]
             # A worker that exited cleanly has reached total_steps.
             if all(parked[i] or p.exitcode == 0 for i, p in enumerate(self._procs)):
                 break
-            if self.control.stop_signal is not None:
+            if self.loop.control.stop_signal is not None:
                 return False
-            self._poll(PARK_POLL_S)
-        self._poll(0)  # the counters now hold every applied update
+            self.poll(PARK_POLL_S)
+        self.poll(0)  # the counters now hold every applied update
         return True
 
-    def _stop_workers(self, clean: bool) -> None:
+    def stop(self, clean: bool) -> None:
         """Stop every worker and wait for it, SIGKILL any left after ``STOP_TIMEOUT_S``.
-        ``clean``: the run ended normally, so take the workers' last messages and counters,
-        and fail if one of them failed meanwhile. Otherwise their messages are dropped."""
+        Without ``clean`` their messages are dropped."""
         if not self._procs:
             return
         self._control[STOP] = 1
@@ -426,11 +523,11 @@ class AsyncLoop(LoopBase):
             # Keep reading meanwhile: a worker blocked on a full pipe would never exit.
             while any(p.is_alive() for p in self._procs) and time.monotonic() < deadline:
                 if clean:
-                    self._poll(0.01)
+                    self.poll(0.01)
                 else:
                     self._drain(0.01, handle=False)
             if clean:
-                self._poll(0)
+                self.poll(0)
         finally:
             for p in self._procs:
                 if p.is_alive():
@@ -444,13 +541,13 @@ class AsyncLoop(LoopBase):
             self._procs, self._readers = [], {}
 
     # -- messages and worker health --------------------------------------------------------------
-    def _poll(self, timeout: float) -> None:
+    def poll(self, timeout: float) -> None:
         """Handle the workers' messages (waiting up to ``timeout`` s for the first), fail on
         a dead worker, and read the counters."""
         self._drain(timeout)
         self._check_workers()
-        p, (steps, updates) = self._progress, self._base
-        self.state.step, self.state.updates = steps + sum(p[STEPS::3]), updates + sum(p[UPDATES::3])
+        p, (steps, updates), s = self._progress, self._base, self.loop.state
+        s.step, s.updates = steps + sum(p[STEPS::3]), updates + sum(p[UPDATES::3])
 
     def _drain(self, timeout: float, handle: bool = True) -> None:
         """Read every message that is there, waiting up to ``timeout`` s for one (or for a
@@ -469,19 +566,13 @@ class AsyncLoop(LoopBase):
                 del self._readers[reader]
 
     def _handle(self, msg: tuple[Any, ...]) -> None:
-        s = self.state
         kind, index, *rest = msg
         if kind == "episode":
-            step, ret, length = rest
-            s.episodes += 1
-            s.last_episode_return = ret
-            self.logger.scalars({"train/episode_return": ret,
-                                 "train/episode_length": float(length)}, step)
-            self.logger.postfix(ret=ret)
+            self.loop.record_episode(*rest)
         elif kind == "metrics":
-            self.metrics.add({k: torch.tensor(v) for k, v in rest[0].items()})
+            self.loop.metrics.add({k: torch.tensor(v) for k, v in rest[0].items()})
         elif kind == "ready":
-            self._ready[index] = (rest[0], rest[1])
+            self.ready[index] = (rest[0], rest[1])
         elif kind == "error":
             error_type, text, tb = rest
             if tb:

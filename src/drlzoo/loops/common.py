@@ -1,10 +1,11 @@
 """What the training loops share: the counters a checkpoint carries, metric averaging,
 the finiteness check, and ``LoopBase`` (checkpointed state, wall time, evaluation, and the
-interface the run lifecycle drives: ``make_env``, ``spaces``, ``run``, ``checkpoint``,
-``storage_state``)."""
+interface the run lifecycle drives: ``connect``, ``make_env``, ``spaces``, ``run``,
+``checkpoint``, ``storage_state``)."""
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import time
@@ -144,6 +145,13 @@ class LoopBase:
         self.state.wall_time = self._wall_base + time.perf_counter() - self._t_start
 
     # -- what the run lifecycle asks of a loop ------------------------------------------------
+    @staticmethod
+    def connect(cfg: Any) -> contextlib.AbstractContextManager[None]:
+        """What the run needs from outside this process (A3C's Ray backend: a cluster),
+        around the whole run: entered before the run dir is written, so that a refusal
+        (a ConfigError) leaves none, and left however the run ends. Default: nothing."""
+        return contextlib.nullcontext()
+
     @staticmethod
     def make_env(cfg: Any) -> Any:
         """The training env(s) of a TrainConfig ``cfg`` (seeded)."""

@@ -163,7 +163,17 @@ def train(cfg: DictConfig, run_dir: Path, explicit: set[str] | None = None) -> d
     if tc.threads != "auto":
         torch.set_num_threads(int(tc.threads))
     device = resolve_device(tc.device, spec_of(tc.algo.name).loop.cpu_only, tc.algo.name)
+    # Before the run dir is written: a cluster that cannot be joined is a refusal (LoopBase).
+    with spec_of(tc.algo.name).loop.connect(tc):
+        return _start(cfg, tc, container, state, run_dir, device)
 
+
+def _start(cfg: DictConfig, tc: TrainConfig, container: dict[str, Any],
+           state: dict[str, Any] | None, run_dir: Path, device: torch.device
+           ) -> dict[str, Any]:
+    """Build the run (``state``: the checkpoint it resumes from, if any), write its first
+    files and run it."""
+    ckpt_path = checkpoint_path(run_dir)
     env, eval_env, agent, storage = build(tc, device)
     start_step = 0
     if state is None:

@@ -23,6 +23,7 @@ import torch.multiprocessing as mp
 from drlzoo.agents.a2c import A2C, A2CConfig
 from drlzoo.agents.a3c import A3C, A3CConfig
 from drlzoo.buffers.rollout import make_rollout
+from drlzoo.config import TrainConfig
 from drlzoo.loops.asynchronous import AsyncLoop, WorkerEnv, collect, worker_seed
 from drlzoo.runs.lifecycle import build
 from drlzoo.runs.logger import RunLogger
@@ -145,6 +146,22 @@ def test_with_one_worker_the_first_update_equals_a2cs_on_the_same_rollout() -> N
     env.close()
 
 
+def run_loop(tc: TrainConfig, run_dir: Path) -> tuple[AsyncLoop, torch.Tensor]:
+    """Build the run of ``tc`` and run the real loop in this process (also for the Ray
+    backend's test); returns the loop (its agent, its state) and theta before training."""
+    env, eval_env, agent, storage = build(tc, CPU)
+    theta0 = agent.optimizer.flat.clone()
+    logger = RunLogger(run_dir, tc.total_steps, progress=False)
+    loop = AsyncLoop(tc, agent, env, eval_env, storage, logger, CPU)
+    try:
+        loop.run()
+    finally:
+        logger.close()
+        env.close()
+        eval_env.close()
+    return loop, theta0
+
+
 def test_the_loop_runs_one_torch_thread_per_worker_and_shares_obs_statistics(
     tmp_path: Path,
 ) -> None:
@@ -154,26 +171,21 @@ def test_the_loop_runs_one_torch_thread_per_worker_and_shares_obs_statistics(
     tc = train_config("algo=a3c", "env=CartPole", "algo.workers=2", "algo.hidden_sizes=[16]",
                       "algo.normalize_obs=true", "total_steps=400", "eval.every=0",
                       "eval.episodes=1", "log.every=100", "log.progress=false")
-    env, eval_env, agent, storage = build(tc, CPU)
-    theta0 = agent.optimizer.flat.clone()
-    logger = RunLogger(tmp_path, tc.total_steps, progress=False)
-    loop = AsyncLoop(tc, agent, env, eval_env, storage, logger, CPU)
-    s = loop.run()
-    logger.close()
+    loop, theta0 = run_loop(tc, tmp_path)
+    s, agent = loop.state, loop.agent
     assert loop.worker_threads == [1, 1]
     assert 400 <= s.step < 400 + 2 * 5 and s.updates >= 400 // 5
     assert 0 < agent.optimizer.steps <= s.updates  # Hogwild: a rare race may lose a count
     assert not torch.equal(agent.optimizer.flat, theta0)
     assert agent.obs_norm is not None and agent.obs_norm.rms.count > 200  # both workers' steps
     assert s.eval_rounds == 1 and s.episodes > 0
-    assert len(loop.worker_pids) == 2 and not loop._procs  # joined
+    assert len(loop.worker_pids) == 2 and not loop.workers._procs  # type: ignore[attr-defined]
     for pid in loop.worker_pids:
         assert not Path(f"/proc/{pid}").exists() or " Z " in Path(f"/proc/{pid}/stat").read_text()
-    env.close()
-    eval_env.close()
 
 
-def test_a3c_config_is_a2cs_plus_workers_and_backend() -> None:
+def test_a3c_config_is_a2cs_plus_workers_and_backend_and_ray_address() -> None:
     cfg = train_config("algo=a3c", "env=CartPole").algo
     assert isinstance(cfg, A3CConfig)
-    assert set(asdict(cfg)) - set(A2CConfig.__dataclass_fields__) == {"workers", "backend"}
+    assert set(asdict(cfg)) - set(A2CConfig.__dataclass_fields__) == {"workers", "backend",
+                                                                       "ray_address"}
