@@ -16,7 +16,8 @@ vf_coef: 0.5                # value-loss weight (baselines/SB3)
 max_grad_norm: 0.5          # gradient-norm clip (baselines/SB3)
 rms_prop_alpha: 0.99        # RMSProp decay alpha = 0.99
 rms_prop_eps: 0.00001       # 1e-5 (baselines/SB3)
-hidden_sizes: [64, 64]      # SB3's MlpPolicy (separate policy and value nets, tanh)
+hidden_sizes: [64, 64]      # SB3's MlpPolicy (separate policy and value nets, tanh); frames:
+                            # the Nature CNN shared by policy and value (SB3's CnnPolicy)
 vector: sync
 normalize_obs: false
 normalize_reward: false

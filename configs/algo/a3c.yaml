@@ -24,6 +24,9 @@ max_grad_norm: 40.0         # no clipping in the paper; 40 as OpenAI universe-st
 rms_prop_alpha: 0.99        # RMSProp decay alpha = 0.99, statistics shared (Sec. 4, Suppl. 7)
 rms_prop_eps: 0.1           # the authors; outside the square root here (torch), inside in eq. 9
 hidden_sizes: [64, 64]      # SB3's MlpPolicy, as A2C (separate policy and value nets, tanh)
+                            # Frames: the Nature CNN shared by policy and value, as A2C's (the
+                            # paper's Suppl. 8 used the smaller net of Mnih et al. 2013: conv
+                            # 16 8x8/4, conv 32 4x4/2, 256 units; not built here)
 vector: sync                # unused: each worker is a process with one env
 normalize_obs: false
 normalize_reward: false     # not supported with workers yet

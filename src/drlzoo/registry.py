@@ -57,7 +57,7 @@ class AlgoSpec:
     action_spaces: tuple[type[gym.Space], ...]  # the action space types it handles
     loop: type[LoopBase]
     storage: StorageFactory
-    image_obs: bool = True  # False: flat observations only (no CNN torso yet)
+    image_obs: bool = True  # False: flat observations only (an algorithm without a CNN torso)
 
 
 # Replay-based learners over one env, and rollout-based ones over a vector env.
@@ -67,7 +67,7 @@ def _off_policy(config: type, agent: Callable[..., Agent], spaces: tuple[type[gy
 
 
 def _on_policy(config: type, agent: Callable[..., Agent]) -> AlgoSpec:
-    return AlgoSpec(config, agent, BOTH, OnPolicyLoop, make_rollout, image_obs=False)
+    return AlgoSpec(config, agent, BOTH, OnPolicyLoop, make_rollout)
 
 
 ALGOS: dict[str, AlgoSpec] = {
@@ -87,7 +87,7 @@ ALGOS: dict[str, AlgoSpec] = {
     "trpo": _on_policy(TRPOConfig, TRPO),
     # A2C's update by Hogwild worker processes into shared parameters: the third loop. The
     # storage is one worker's rollout store (each worker makes its own).
-    "a3c": AlgoSpec(A3CConfig, A3C, BOTH, AsyncLoop, make_rollout, image_obs=False),
+    "a3c": AlgoSpec(A3CConfig, A3C, BOTH, AsyncLoop, make_rollout),
 }
 
 

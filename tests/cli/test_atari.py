@@ -1,5 +1,6 @@
 """Atari smoke tests: 5,000 steps of DQN on Pong through the CLI run, log and checkpoint;
-DRQN on FlickeringPong trains and evaluates; the Atari env configs' evaluation protocol."""
+DRQN on FlickeringPong and A2C, A3C and TRPO on Pong train and evaluate; the Atari env
+configs' evaluation protocol."""
 
 from __future__ import annotations
 
@@ -92,3 +93,40 @@ def test_drqn_on_flickering_pong_trains_and_evaluates(tmp_path: Path) -> None:
     assert state["agent"]["updates"] == (600 - 300) // 4 + 1
     frames = state["buffer"]["steps"]["frames"]
     assert frames.dtype == torch.uint8 and tuple(frames.shape[1:]) == (84, 84)  # one frame per slot
+
+
+@pytest.mark.parametrize("algo,extra", [
+    ("a2c", ["algo.num_envs=2"]),
+    ("a3c", ["algo.workers=2"]),
+    ("trpo", ["algo.num_envs=2", "algo.n_steps=32", "algo.vf_batch_size=32", "algo.cg_iters=3",
+              "algo.vf_epochs=1"]),
+])
+def test_on_policy_algorithms_on_pong_train_and_evaluate(algo: str, extra: list[str],
+                                                         tmp_path: Path) -> None:
+    """The frame path of the on-policy family through the CLI: the Nature CNN, uint8 frames
+    in the rollout store, raw game scores logged, an evaluation, best.pt and drlzoo.evaluate.
+    Training games are cut at 100 agent steps so that whole games end within the run."""
+    run_dir = tmp_path / "run"
+    cmd = [sys.executable, "-m", "drlzoo.train", f"algo={algo}", "env=Pong", "total_steps=320",
+           "env.max_episode_steps=100", "eval.every=160", "eval.episodes=1",
+           "eval.max_episode_steps=100", "log.every=64", "threads=1", "log.progress=false",
+           f"hydra.run.dir={run_dir}", *extra]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["steps_done"] >= 320
+    assert -21 <= summary["final_eval_return_mean"] <= 21  # a raw Pong score
+    acc = EventAccumulator(str(run_dir))
+    acc.Reload()
+    tags = set(acc.Tags()["scalars"])
+    assert {"train/episode_return", "train/game_score", "eval/return_mean"} <= tags
+    assert all(-21 <= e.value <= 21 for e in acc.Scalars("train/game_score"))
+    state = torch.load(run_dir / "checkpoints" / "last.pt", weights_only=True)
+    conv = state["agent"]["policy"]["logits.0.1.weight"]
+    assert conv.shape == (32, 4, 8, 8)  # the Nature CNN's first layer
+    if algo != "trpo":  # one torso for policy and value
+        assert torch.equal(conv, state["agent"]["value"]["v.0.1.weight"])
+    out = subprocess.run([sys.executable, "-m", "drlzoo.evaluate", f"run={run_dir}",
+                          "checkpoint=best", "episodes=1"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]

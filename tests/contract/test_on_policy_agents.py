@@ -28,11 +28,16 @@ AGENTS = [
     ("trpo", "CartPole", ["algo.n_steps=256", "algo.normalize_obs=true"]),
     ("a3c", "CartPole", []),
     ("a3c", "Pendulum", ["algo.normalize_obs=true"]),
+    # Frames: the Nature CNN (shared by policy and value in A2C/A3C, one each in TRPO).
+    ("a2c", "Pong", ["algo.num_envs=2"]),
+    ("trpo", "Pong", ["algo.num_envs=2", "algo.n_steps=16", "algo.vf_batch_size=16"]),
+    ("a3c", "Pong", []),
 ]
 # A3C's runs are asynchronous: two runs with one seed need not be equal, so the same-seed
 # test leaves it out (loops/asynchronous.py). tests/unit/agents/test_a3c.py checks instead
 # that one worker's update is A2C's, bit for bit.
-REPRODUCIBLE = [a for a in AGENTS if ALGOS[a[0]].loop is not AsyncLoop]
+# (Frames too: 1,024 Pong steps twice cost a minute; tests/cli/test_atari.py runs them.)
+REPRODUCIBLE = [a for a in AGENTS if ALGOS[a[0]].loop is not AsyncLoop and a[1] != "Pong"]
 SMALL = ["algo.hidden_sizes=[16,16]", "eval.episodes=1", "log.progress=false"]
 
 
@@ -76,12 +81,16 @@ def test_update_runs_and_reports_finite_metrics(setup) -> None:
 
 
 def test_policy_loss_leaves_the_value_net_alone(setup) -> None:
-    """Advantages are constants: the policy objective sends no gradient into the critic."""
+    """Advantages are constants: the policy objective sends no gradient into the critic
+    (into the value's own parameters: a torso shared with the policy does get it)."""
     _, _, agent, batch = setup
     agent.value.zero_grad(set_to_none=True)
+    agent.policy.zero_grad(set_to_none=True)
     logp = agent.policy.distribution(batch.obs).log_prob(batch.actions)
     (-(batch.advantages * logp).mean()).backward()
-    assert all(p.grad is None for p in agent.value.parameters())
+    shared = {id(p) for p in agent.policy.parameters()}
+    own = [p for p in agent.value.parameters() if id(p) not in shared]
+    assert own and all(p.grad is None or not p.grad.any() for p in own)
     assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in agent.policy.parameters())
 
 

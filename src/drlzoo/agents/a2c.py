@@ -25,7 +25,12 @@ from torch import Tensor, nn
 from drlzoo.agents.onpolicy_common import OnPolicyConfig, RolloutActor
 from drlzoo.buffers.rollout import RolloutBatch
 from drlzoo.config import require_nonnegative, require_positive, require_probability
-from drlzoo.nets.policies import CategoricalPolicy, DiagGaussianPolicy, ValueHead
+from drlzoo.nets.policies import (
+    CategoricalPolicy,
+    DiagGaussianPolicy,
+    ValueHead,
+    unique_parameters,
+)
 from drlzoo.ops.optim import ClippedRMSprop
 
 
@@ -59,9 +64,9 @@ def a2c_losses(
 def a2c_optimizer(policy: nn.Module, value: nn.Module, cfg: A2CConfig) -> ClippedRMSprop:
     """RMSprop over policy and value parameters in one flat buffer: clipping and the RMSprop
     step are then a few ops on one tensor (see optim.py for why that matters at this size),
-    and A3C can share it (agents/a3c.py)."""
+    and A3C can share it (agents/a3c.py). A torso shared by both (frames) is listed once."""
     return ClippedRMSprop(
-        [*policy.parameters(), *value.parameters()], lr=cfg.lr, alpha=cfg.rms_prop_alpha,
+        unique_parameters(policy, value), lr=cfg.lr, alpha=cfg.rms_prop_alpha,
         eps=cfg.rms_prop_eps, max_grad_norm=cfg.max_grad_norm,
     )
 

@@ -25,6 +25,7 @@ from drlzoo.config import (
     require_unit_interval,
 )
 from drlzoo.errors import ConfigError
+from drlzoo.nets.normalize import ObsNormalizer
 
 
 @dataclass
@@ -57,6 +58,19 @@ class OffPolicyConfig(AlgoConfig):
                             per_beta0=self.per_beta0)
         require_unit_interval("algo", tau=self.tau)
         check_hidden_sizes(self.hidden_sizes)
+
+
+def obs_normalizer(normalize: bool, obs_space: gym.Space, device: torch.device
+                   ) -> ObsNormalizer | None:
+    """The running observation statistics ``algo.normalize_obs`` asks for (vectors only:
+    frames are scaled by the CNN, so a ``(C, H, W)`` space with it on is a config error)."""
+    if not normalize:
+        return None
+    assert obs_space.shape is not None
+    if len(obs_space.shape) != 1:
+        raise ConfigError(f"algo.normalize_obs=true needs vector observations, got shape "
+                          f"{tuple(obs_space.shape)}: frames are scaled by the CNN; valid: false")
+    return ObsNormalizer(tuple(obs_space.shape)).to(device)
 
 
 def check_hidden_sizes(sizes: list[int]) -> None:

@@ -44,13 +44,13 @@ from drlzoo.agents.common import (
     bellman_target,
     load_parts,
     make_generator,
+    obs_normalizer,
     save_parts,
 )
 from drlzoo.buffers import Batch
 from drlzoo.config import require_positive, require_probability
 from drlzoo.errors import ConfigError
 from drlzoo.nets import DiscreteQNetwork, mlp_torso
-from drlzoo.nets.normalize import ObsNormalizer
 from drlzoo.ops.targets import hard_update_, make_target, soft_update_
 
 LR_SCHEDULES = ("constant", "linear")
@@ -104,18 +104,6 @@ def follow_progress(cfg: DQNConfig, optimizer: torch.optim.Optimizer, progress: 
                           cfg.exploration_final_eps)
 
 
-def obs_normalizer(cfg: DQNConfig, obs_space: gym.Space, device: torch.device
-                   ) -> ObsNormalizer | None:
-    """The running observation statistics ``algo.normalize_obs`` asks for (vectors only)."""
-    if not cfg.normalize_obs:
-        return None
-    assert obs_space.shape is not None
-    if len(obs_space.shape) != 1:
-        raise ConfigError(f"algo.normalize_obs=true needs vector observations, got shape "
-                          f"{tuple(obs_space.shape)}: frames are scaled by the CNN; valid: false")
-    return ObsNormalizer(tuple(obs_space.shape)).to(device)
-
-
 def q_network(obs_space: gym.Space, n_actions: int, cfg: DQNConfig) -> DiscreteQNetwork:
     """The Nature CNN for uint8 frame stacks, an MLP for vector observations."""
     assert obs_space.shape is not None
@@ -148,7 +136,7 @@ class QLearner:
         self.generator = make_generator(seed, device)
         self.updates = 0
         self.epsilon = cfg.exploration_initial_eps
-        self.obs_norm = obs_normalizer(cfg, obs_space, device)
+        self.obs_norm = obs_normalizer(cfg.normalize_obs, obs_space, device)
 
     def normalize(self, obs: Tensor) -> Tensor:
         return obs if self.obs_norm is None else self.obs_norm(obs)

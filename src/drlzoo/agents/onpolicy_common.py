@@ -1,5 +1,6 @@
 """Pieces shared by the on-policy actor-critics (A2C, TRPO, A3C): config keys, the
-policy/value networks for either action space, and acting for rollouts."""
+policy/value networks for either action space and for vectors or frames, and acting for
+rollouts."""
 
 from __future__ import annotations
 
@@ -12,13 +13,19 @@ import torch
 from omegaconf import MISSING
 from torch import Tensor
 
-from drlzoo.agents.common import check_hidden_sizes, load_parts, make_generator, save_parts
+from drlzoo.agents.common import (
+    check_hidden_sizes,
+    load_parts,
+    make_generator,
+    obs_normalizer,
+    save_parts,
+)
 from drlzoo.buffers.rollout import RolloutBatch
 from drlzoo.config import AlgoConfig, require_positive, require_probability
 from drlzoo.errors import ConfigError
+from drlzoo.nets.cnn import cnn_torso
 from drlzoo.nets.mlp import orthogonal_init
-from drlzoo.nets.normalize import ObsNormalizer
-from drlzoo.nets.policies import CategoricalPolicy, DiagGaussianPolicy, ValueHead
+from drlzoo.nets.policies import CategoricalPolicy, DiagGaussianPolicy, Torso, ValueHead
 
 
 @dataclass
@@ -45,33 +52,47 @@ class OnPolicyConfig(AlgoConfig):
         check_hidden_sizes(self.hidden_sizes)
 
 
+def is_image(obs_space: gym.Space) -> bool:
+    """Frames (``(C, H, W)``, e.g. the Atari stacks of ``envs/atari.py``) rather than a
+    vector: the networks then start with the Nature CNN."""
+    return obs_space.shape is not None and len(obs_space.shape) == 3
+
+
 def policy_and_value(
     obs_space: gym.Space, action_space: gym.Space, hidden_sizes: list[int],
-    ortho_init: bool = True,
+    ortho_init: bool = True, share_torso: bool = True,
 ) -> tuple[CategoricalPolicy | DiagGaussianPolicy, ValueHead]:
     """A categorical policy for Discrete actions, a diagonal Gaussian for Box actions, and
-    a separate value network (no shared torso, as in SB3's default MLP policy), initialised
-    orthogonally (gains sqrt(2) / 0.01 / 1, see ``orthogonal_init``) unless ``ortho_init``
-    is false (then PyTorch's default initialisation)."""
+    a value network, initialised orthogonally (gains sqrt(2) / 0.01 / 1, see
+    ``orthogonal_init``) unless ``ortho_init`` is false (then PyTorch's default init).
+
+    Vector observations: separate tanh MLPs of ``hidden_sizes`` (SB3's default MlpPolicy).
+    Frames: the Nature CNN torso (``nets/cnn.py``, shared with DQN) under a linear output
+    each; with ``share_torso`` one torso serves both (Mnih et al. 2016, Sec. 4: "all
+    non-output layers shared"; SB3's CnnPolicy), else each has its own (TRPO: a value step
+    through a shared torso would move the policy outside its trust region)."""
     assert obs_space.shape is not None
     obs_dim = math.prod(obs_space.shape)
+    torso: Torso | None = None
+    value_torso: Torso | None = None
+    if is_image(obs_space):
+        channels, side = obs_space.shape[0], obs_space.shape[1]
+        torso = cnn_torso(channels, side)
+        value_torso = torso if share_torso else cnn_torso(channels, side)
     policy: CategoricalPolicy | DiagGaussianPolicy
     if isinstance(action_space, gym.spaces.Discrete):
-        policy = CategoricalPolicy(obs_dim, int(action_space.n), hidden_sizes)
+        policy = CategoricalPolicy(obs_dim, int(action_space.n), hidden_sizes, torso=torso)
     else:
         assert isinstance(action_space, gym.spaces.Box) and action_space.shape is not None
-        policy = DiagGaussianPolicy(obs_dim, int(action_space.shape[0]), hidden_sizes)
-    value = ValueHead(obs_dim, hidden_sizes)
+        policy = DiagGaussianPolicy(obs_dim, int(action_space.shape[0]), hidden_sizes,
+                                    torso=torso)
+    value = ValueHead(obs_dim, hidden_sizes, torso=value_torso)
     if ortho_init:
         orthogonal_init(policy, math.sqrt(2), 0.01)
-        orthogonal_init(value, math.sqrt(2), 1.0)
+        # A shared torso was initialised with the policy: only the value's output layer here.
+        shared = torso is not None and torso is value_torso
+        orthogonal_init(value.v[-1] if shared else value, math.sqrt(2), 1.0)
     return policy, value
-
-
-def obs_normalizer(cfg: OnPolicyConfig, obs_space: gym.Space, device: torch.device
-                   ) -> ObsNormalizer | None:
-    assert obs_space.shape is not None
-    return ObsNormalizer(tuple(obs_space.shape)).to(device) if cfg.normalize_obs else None
 
 
 class RolloutActor:
@@ -87,6 +108,7 @@ class RolloutActor:
 
     PARTS: tuple[str, ...] = ("policy", "value")  # + each algorithm's optimizer(s)
     ACTING_PARTS = ("policy", "obs_norm")  # what checkpoints/best.pt keeps
+    SHARE_TORSO = True  # on frames: one CNN for policy and value (``policy_and_value``)
 
     def __init__(
         self, cfg: OnPolicyConfig, obs_space: gym.Space, action_space: gym.Space,
@@ -94,10 +116,10 @@ class RolloutActor:
     ) -> None:
         self.cfg, self.device = cfg, device
         policy, value = policy_and_value(obs_space, action_space, cfg.hidden_sizes,
-                                         cfg.ortho_init)
+                                         cfg.ortho_init, self.SHARE_TORSO)
         self.policy, self.value = policy.to(device), value.to(device)
         self.generator = make_generator(seed, device)
-        self.obs_norm = obs_normalizer(cfg, obs_space, device)
+        self.obs_norm = obs_normalizer(cfg.normalize_obs, obs_space, device)
 
     def normalize(self, obs: Tensor) -> Tensor:
         """``obs`` normalised with the frozen running statistics (as is without them)."""

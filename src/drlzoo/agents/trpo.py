@@ -66,6 +66,9 @@ class TRPOConfig(OnPolicyConfig):
 
 class TRPO(RolloutActor):
     PARTS = ("policy", "value", "vf_optimizer")
+    # On frames, a value step through a CNN shared with the policy would move the policy
+    # after its trust-region step: policy and value get a torso each.
+    SHARE_TORSO = False
 
     def __init__(
         self, cfg: TRPOConfig, obs_space: gym.Space, action_space: gym.Space,

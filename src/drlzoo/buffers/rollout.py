@@ -375,12 +375,15 @@ def make_rollout(
     A2C, TRPO and A3C's workers): ``algo.n_steps`` x ``algo.num_envs`` steps, for the
     SAME_STEP autoreset that ``envs.make_vector_env`` sets up (the on-policy loop checks it;
     an A3C worker resets its one env itself). ``seed`` is unused:
-    a rollout is consumed in order."""
+    a rollout is consumed in order. uint8 observations (Atari frames) are stored as uint8:
+    a float32 copy would be 4x the bytes, and the CNN scales them itself."""
     assert obs_space.shape is not None
     discrete = isinstance(action_space, gym.spaces.Discrete)
+    frames = obs_space.dtype == np.uint8
     return RolloutBuffer(
         algo.n_steps, algo.num_envs, obs_space.shape,
         () if discrete else tuple(action_space.shape or ()), device=device,
+        obs_dtype=torch.uint8 if frames else torch.float32,
         action_dtype=torch.int64 if discrete else torch.float32,
         autoreset_mode=AutoresetMode.SAME_STEP,
     )

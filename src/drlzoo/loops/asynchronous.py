@@ -116,12 +116,17 @@ class WorkerEnv:
         self.clip = isinstance(env.action_space, gym.spaces.Box)
 
 
+Episode = tuple[float, int, float | None]  # (return, length, Atari game score if a game ended)
+
+
 def collect(agent: OnPolicyAgent, w: WorkerEnv, rollout: RolloutBuffer, n_steps: int
-            ) -> tuple[Tensor, tuple[float, int] | None]:
+            ) -> tuple[Tensor, Episode | None]:
     """Algorithm S3's inner loop into ``rollout`` (one env): act for ``n_steps`` steps or
     until the episode ends, then value the stored observations and the one after the last
     step in one batch. Returns V(observation after the last step) and, if the rollout ended
-    an episode, its (return, length); the env is then reset for the next rollout."""
+    an episode, its (return, length, game score): the score is an Atari game's raw score
+    when the episode (a life) ended the game, else None. The env is then reset for the next
+    rollout."""
     rollout.reset(fresh_episodes=True)
     ended = None
     for _ in range(n_steps):
@@ -129,7 +134,7 @@ def collect(agent: OnPolicyAgent, w: WorkerEnv, rollout: RolloutBuffer, n_steps:
         env_action = action[0].numpy()
         if w.clip:
             env_action = np.clip(env_action, -1.0, 1.0)
-        next_obs, r, terminated, truncated, _ = w.env.step(env_action)
+        next_obs, r, terminated, truncated, info = w.env.step(env_action)
         reward = float(r)
         # A time limit bootstraps from the true final observation (principle 1); the
         # observation after this step is that one, but the store wants the value now.
@@ -139,7 +144,8 @@ def collect(agent: OnPolicyAgent, w: WorkerEnv, rollout: RolloutBuffer, n_steps:
         w.length += 1
         w.obs = next_obs
         if terminated or truncated:
-            ended = (w.ret, w.length)
+            game = info.get("game")  # envs/atari.py's whole-game statistics
+            ended = (w.ret, w.length, None if game is None else float(game["r"]))
             break
     values = agent.values(torch.cat([rollout.stored_obs(),
                                      agent.normalize(obs_tensor(w.obs, CPU))]), normalized=True)
@@ -151,10 +157,10 @@ def collect(agent: OnPolicyAgent, w: WorkerEnv, rollout: RolloutBuffer, n_steps:
 
 
 def collect_with_returns(agent: OnPolicyAgent, w: WorkerEnv, rollout: RolloutBuffer, algo: Any
-                         ) -> tuple[float, int] | None:
+                         ) -> Episode | None:
     """Algorithm S3's steps 2 and 3 as every worker runs them, a process or a Ray actor:
     ``collect``, then the n-step returns and advantages (GAE(lambda) with ``gae_lambda <
-    1``) in ``rollout``. Returns the ended episode's (return, length), if any."""
+    1``) in ``rollout``. Returns the ended episode's (return, length, game score), if any."""
     last_value, ended = collect(agent, w, rollout, algo.n_steps)
     rollout.compute_returns_and_advantages(last_value, algo.gamma, algo.gae_lambda)
     return ended
@@ -370,13 +376,16 @@ class AsyncLoop(LoopBase):
             self.checkpoint_fn()
         self.last_checkpoint_step = self.state.step
 
-    def record_episode(self, step: int, ret: float, length: int) -> None:
-        """A worker's finished episode, at the global step its last update was counted at."""
+    def record_episode(self, step: int, ret: float, length: int, game: float | None) -> None:
+        """A worker's finished episode, at the global step its last update was counted at;
+        ``game``: the raw score of the Atari game it ended (episodes are lives there)."""
         s = self.state
         s.episodes += 1
         s.last_episode_return = ret
         self.logger.scalars({"train/episode_return": ret,
                              "train/episode_length": float(length)}, step)
+        if game is not None:
+            self.logger.scalars({"train/game_score": game}, step)
         self.logger.postfix(ret=ret)
 
     # -- the loop ------------------------------------------------------------------------------

@@ -156,6 +156,12 @@ class OnPolicyLoop(LoopBase):
                                      "train/episode_length": float(ep_length[i])}, s.step)
                 self.logger.postfix(ret=float(ep_return[i]))
                 ep_return[i], ep_length[i] = 0.0, 0
+            final_info = infos.get("final_info")
+            if final_info is not None and "game" in final_info:
+                # Atari: a whole game's raw score (training episodes are lives there)
+                for i in np.flatnonzero(final_info["_game"]):
+                    self.logger.scalars({"train/game_score": float(final_info["game"]["r"][i])},
+                                        s.step)
             obs = next_obs
         # V(s_t) of the whole rollout and V of the observation after it in one batch (the
         # policy did not change meanwhile); the stored observations are normalised already.

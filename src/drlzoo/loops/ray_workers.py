@@ -63,6 +63,7 @@ from drlzoo.errors import ConfigError, DrlzooError, RunFailedError
 from drlzoo.loops.asynchronous import (
     CPU,
     STOP_TIMEOUT_S,
+    Episode,
     WorkerEnv,
     collect_with_returns,
     one_line,
@@ -82,9 +83,9 @@ PROBE_TIMEOUT_S = 5.0
 # place them at all (too few CPUs) would otherwise keep the run waiting forever.
 READY_TIMEOUT_S = 300.0
 
-# What a call returns: (flat gradient, env steps, (return, length) of an episode it ended,
-# loss terms).
-WorkResult = tuple[Tensor, int, tuple[float, int] | None, dict[str, float]]
+# What a call returns: (flat gradient, env steps, (return, length, game score) of an episode
+# it ended, loss terms).
+WorkResult = tuple[Tensor, int, Episode | None, dict[str, float]]
 
 
 def import_ray() -> Any:

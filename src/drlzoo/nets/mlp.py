@@ -43,17 +43,21 @@ def mlp(
 
 
 def orthogonal_init(net: nn.Module, hidden_gain: float, out_gain: float) -> None:
-    """Orthogonal weights (Saxe et al. 2014) and zero biases for every ``nn.Linear`` of
-    ``net``: gain ``hidden_gain`` for the hidden layers, ``out_gain`` for the last one.
+    """Orthogonal weights (Saxe et al. 2014) and zero biases for every ``nn.Linear`` and
+    ``nn.Conv2d`` of ``net``: gain ``hidden_gain`` for the hidden layers, ``out_gain`` for
+    the last one (a conv weight is orthogonal as a matrix of its flattened filters).
 
     The on-policy actor-critics of OpenAI baselines and SB3 (the published A2C/TRPO numbers)
-    use sqrt(2) for the tanh torso, 0.01 for the policy's output, so the initial policy is
-    close to uniform (Categorical) or zero-mean (Gaussian), and 1 for the value output.
+    use sqrt(2) for the tanh torso (and for the Nature CNN's layers), 0.01 for the policy's
+    output, so the initial policy is close to uniform (Categorical) or zero-mean (Gaussian),
+    and 1 for the value output.
     """
-    linears = [m for m in net.modules() if isinstance(m, nn.Linear)]
-    for i, layer in enumerate(linears):
-        nn.init.orthogonal_(layer.weight, gain=out_gain if i == len(linears) - 1 else hidden_gain)
-        nn.init.zeros_(layer.bias)
+    layers: list[nn.Linear | nn.Conv2d] = [
+        m for m in net.modules() if isinstance(m, nn.Linear | nn.Conv2d)]
+    for i, layer in enumerate(layers):
+        nn.init.orthogonal_(layer.weight, gain=out_gain if i == len(layers) - 1 else hidden_gain)
+        if layer.bias is not None:
+            nn.init.zeros_(layer.bias)
 
 
 def uniform_final_layer_(net: nn.Module, bound: float) -> None:

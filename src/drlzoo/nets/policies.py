@@ -9,6 +9,13 @@
 Sampling takes an explicit ``torch.Generator`` so that an agent's actions are reproducible
 from its own seed and its checkpointed generator state; log-probabilities, entropies and
 KL divergences come from ``torch.distributions``.
+
+Each head is an MLP from the (flat) observation, or, given a ``torso`` (a module and its
+output size, e.g. ``nets.cnn.cnn_torso``'s Nature CNN for frames), one linear layer on the
+torso's features. Two heads given the same torso module share it (A2C/A3C on frames: "with all
+non-output layers shared", Mnih et al. 2016, Sec. 4); its parameters then appear in
+both heads' ``parameters()``, so an optimizer over both must list them once
+(``unique_parameters``).
 """
 
 from __future__ import annotations
@@ -20,17 +27,34 @@ import torch
 from torch import Tensor, nn
 from torch.distributions import Categorical, Distribution, Independent, Normal
 
-from drlzoo.nets.mlp import mlp
+from drlzoo.nets.mlp import MLP, mlp
+
+Torso = tuple[nn.Module, int]  # a feature extractor and the size of its output
 
 _LOG_2PI = math.log(2 * math.pi)
 _LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))
 
 
+def head_net(in_dim: int, out_dim: int, hidden_sizes: Sequence[int],
+             activation: type[nn.Module], torso: Torso | None) -> MLP:
+    """An MLP ``in_dim -> hidden_sizes -> out_dim``, or, with a ``torso``, the torso followed
+    by one linear layer (``in_dim`` and ``hidden_sizes`` are then unused)."""
+    if torso is None:
+        return mlp(in_dim, out_dim, hidden_sizes, activation)
+    module, features = torso
+    return MLP(module, nn.Linear(features, out_dim))
+
+
+def unique_parameters(*modules: nn.Module) -> list[nn.Parameter]:
+    """The parameters of ``modules`` in order, each once (a shared torso is in several)."""
+    return list(dict.fromkeys(p for m in modules for p in m.parameters()))
+
+
 class CategoricalPolicy(nn.Module):
     def __init__(self, obs_dim: int, n_actions: int, hidden_sizes: Sequence[int],
-                 activation: type[nn.Module] = nn.Tanh) -> None:
+                 activation: type[nn.Module] = nn.Tanh, torso: Torso | None = None) -> None:
         super().__init__()
-        self.logits = mlp(obs_dim, n_actions, hidden_sizes, activation)
+        self.logits = head_net(obs_dim, n_actions, hidden_sizes, activation, torso)
 
     def distribution(self, obs: Tensor) -> Distribution:
         # validate_args=False: the checks cost more than the whole sampling on small nets.
@@ -63,9 +87,10 @@ class CategoricalPolicy(nn.Module):
 
 class DiagGaussianPolicy(nn.Module):
     def __init__(self, obs_dim: int, act_dim: int, hidden_sizes: Sequence[int],
-                 activation: type[nn.Module] = nn.Tanh, log_std_init: float = 0.0) -> None:
+                 activation: type[nn.Module] = nn.Tanh, log_std_init: float = 0.0,
+                 torso: Torso | None = None) -> None:
         super().__init__()
-        self.mean = mlp(obs_dim, act_dim, hidden_sizes, activation)
+        self.mean = head_net(obs_dim, act_dim, hidden_sizes, activation, torso)
         self.log_std = nn.Parameter(torch.full((act_dim,), log_std_init))
 
     def distribution(self, obs: Tensor) -> Distribution:
@@ -110,9 +135,9 @@ class DiagGaussianPolicy(nn.Module):
 
 class ValueHead(nn.Module):
     def __init__(self, obs_dim: int, hidden_sizes: Sequence[int],
-                 activation: type[nn.Module] = nn.Tanh) -> None:
+                 activation: type[nn.Module] = nn.Tanh, torso: Torso | None = None) -> None:
         super().__init__()
-        self.v = mlp(obs_dim, 1, hidden_sizes, activation)
+        self.v = head_net(obs_dim, 1, hidden_sizes, activation, torso)
 
     def forward(self, obs: Tensor) -> Tensor:
         """``V(s)`` of shape ``(batch,)``."""
