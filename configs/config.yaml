@@ -25,7 +25,7 @@ checkpoint:
 log:
   every: 1000           # env steps between loss/ and perf/ TensorBoard scalars
   progress: true        # console progress bar
-resume: null            # reserved for resuming a run dir (see the README's Long runs)
+resume: null            # a run dir to continue from its last checkpoint (README: Long runs)
 
 hydra:
   # drlzoo writes .hydra/ itself once it knows the run dir holds no earlier run (train.py).

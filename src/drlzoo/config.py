@@ -157,6 +157,11 @@ def validate(cfg: TrainConfig) -> None:
         require_positive("env", frame_stack=cfg.env.frame_stack)
     if cfg.eval.max_episode_steps is not None:
         require_positive("eval", max_episode_steps=cfg.eval.max_episode_steps)
+    if cfg.env.max_episode_steps is not None:
+        require_positive("env", max_episode_steps=cfg.env.max_episode_steps)
+    for name in cfg.env.imports:
+        if not re.fullmatch(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*", str(name)):
+            raise ConfigError(f"env.imports: {name!r} is not a module name (e.g. my_pkg.envs)")
     cfg.algo.check()
     threads = cfg.threads
     if threads != "auto" and not (isinstance(threads, int) and threads > 0):

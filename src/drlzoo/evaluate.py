@@ -27,9 +27,9 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-from omegaconf import MISSING, OmegaConf
-from omegaconf.errors import OmegaConfBaseException
+from omegaconf import MISSING
 
+from drlzoo.cli import parse_key_values
 from drlzoo.config import eval_env_config
 from drlzoo.envs import make_env
 from drlzoo.errors import DrlzooError
@@ -66,15 +66,7 @@ VIDEO_PREFIX = "eval"
 
 
 def parse_args(argv: list[str]) -> EvaluateConfig:
-    try:
-        node = OmegaConf.merge(OmegaConf.structured(EvaluateConfig), OmegaConf.from_dotlist(argv))
-        cfg = OmegaConf.to_object(node)
-    except OmegaConfBaseException as e:
-        msg = str(e).splitlines()[0]
-        if "not in" in msg:
-            msg += f" (valid keys: {', '.join(EvaluateConfig.__dataclass_fields__)})"
-        raise DrlzooError(msg) from None
-    assert isinstance(cfg, EvaluateConfig)
+    cfg = parse_key_values(EvaluateConfig, argv, "drlzoo.evaluate", __doc__)
     if cfg.episodes <= 0:
         raise DrlzooError(f"episodes must be a positive integer, got {cfg.episodes}")
     if cfg.epsilon is not None and not 0.0 <= cfg.epsilon <= 1.0:

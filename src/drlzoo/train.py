@@ -23,6 +23,7 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
+from drlzoo.cli import pre_check
 from drlzoo.errors import DrlzooError
 from drlzoo.registry import register_configs
 from drlzoo.runs.job import job, retuned_overrides, run
@@ -48,7 +49,9 @@ def _app(cfg: DictConfig) -> float:
 
 
 def main() -> None:
-    """Console-script entry point (``drlzoo-train``)."""
+    """Console-script entry point (``drlzoo-train``): ``--help`` and bad overrides are
+    answered here (``cli.pre_check``: one line, exit 2), everything else goes to Hydra."""
+    pre_check(sys.argv[1:])
     _app()
 
 

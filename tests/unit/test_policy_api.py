@@ -218,9 +218,11 @@ def test_train_refuses_a_bad_config_and_a_sweep_leaving_no_run_dir(tmp_path: Pat
     run_dir = tmp_path / "run"
     for bad, message in [
         (["algo=dqn", "env=CartPole", "algo.n_step=0"], "algo.n_step must be > 0, got 0"),
-        (["algo=nope"], "Could not find 'algo/nope'; Available options in 'algo': a2c"),
-        (["algo.bach_size=1"], r"^Key 'bach_size' not in 'TD3Config' \(key algo.bach_size\)$"),
-        (["seed=abc"], r"could not be converted to Integer \(key seed\)$"),
+        (["algo=nope"], "^unknown algo 'nope'; valid: a2c, a3c, ddpg"),
+        (["algo.bach_size=1"], r"^unknown key 'algo.bach_size'; did you mean `batch_size` or "
+                               r"`buffer_size`\?$"),
+        (["seed=abc"], r"^seed=abc: Value 'abc' of type 'str' could not be converted to "
+                       r"Integer$"),
         (["-m", "seed=0,1"], "drlzoo.train runs one run; -m"),
     ]:
         with pytest.raises(ConfigError, match=message):

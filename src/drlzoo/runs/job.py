@@ -23,6 +23,7 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 from omegaconf.errors import OmegaConfBaseException
 
+from drlzoo.cli import check_run_dir, composition_error
 from drlzoo.config import env_short_name
 from drlzoo.errors import ConfigError, DrlzooError
 from drlzoo.registry import register_configs
@@ -100,19 +101,6 @@ def job(cfg: DictConfig, hydra_cfg: Any, logger: logging.Logger) -> dict[str, An
 LOG_FORMAT = "[%(asctime)s][%(name)s][%(levelname)s] - %(message)s"  # Hydra's job log lines
 
 
-def _one_line(e: Exception) -> str:
-    """Hydra's message on one line: omegaconf's own where Hydra wraps one (it names the key
-    and the problem), else Hydra's without its config search path."""
-    key = getattr(e.__cause__, "full_key", None)
-    if key:
-        return f"{str(e.__cause__).splitlines()[0]} (key {key})"
-    lines = [line.strip() for line in str(e).split("Config search path")[0].splitlines()]
-    lines = [line for line in lines if line]
-    if not lines:
-        return type(e).__name__
-    return lines[0] + (f"; {' '.join(lines[1:])}" if len(lines) > 1 else "")
-
-
 @contextmanager
 def _hydra_job(overrides: list[str]) -> Iterator[tuple[DictConfig, Any]]:
     """Compose as ``hydra.main`` does for one job, and set ``HydraConfig`` as while its task
@@ -129,7 +117,7 @@ def _hydra_job(overrides: list[str]) -> Iterator[tuple[DictConfig, Any]]:
                 full = hydra.compose(config_name="config", overrides=overrides,
                                      return_hydra_config=True)
             except (HydraException, OmegaConfBaseException) as e:
-                raise ConfigError(_one_line(e)) from None
+                raise composition_error(e, overrides) from None
             hydra_config.set_config(full)  # resolves hydra.run.dir's interpolations
             with read_write(full.hydra), open_dict(full.hydra):
                 full.hydra.runtime.output_dir = str(Path(str(full.hydra.run.dir)).absolute())
@@ -164,6 +152,7 @@ def run(overrides: Sequence[str] = ()) -> dict[str, Any]:
     register_configs()
     with _hydra_job(overrides) as (cfg, hydra_cfg):
         run_dir = Path(hydra_cfg.runtime.output_dir)
+        check_run_dir(run_dir)
         run_dir.mkdir(parents=True, exist_ok=True)
         handler = logging.FileHandler(run_dir / f"{hydra_cfg.job.name}.log")
         handler.setFormatter(logging.Formatter(LOG_FORMAT))

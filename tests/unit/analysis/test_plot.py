@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 import time
@@ -15,7 +16,16 @@ from omegaconf import OmegaConf
 from torch.utils.tensorboard import SummaryWriter
 
 from drlzoo.analysis.data import Run, find_run_dirs, group_runs, load_run, read_scalars
-from drlzoo.analysis.stats import align, bootstrap_ci, curve_stats, iqm, step_grid, summarize
+from drlzoo.analysis.render import band_note, curve_label
+from drlzoo.analysis.stats import (
+    align,
+    bootstrap_ci,
+    curve_stats,
+    iqm,
+    step_grid,
+    stratified_bootstrap_ci,
+    summarize,
+)
 from drlzoo.errors import DrlzooError
 
 TAG = "eval/return_mean"
@@ -140,6 +150,10 @@ def test_groups_by_env_algo_and_differing_settings(sweep: Path) -> None:
     assert groups["Pendulum-v1 sac"].overrides == ()
 
 
+# t_{0.975, n-1} for n = 2, 3 (Student t; 4.302653 = 0.95 / sqrt(2 * 0.975 * 0.025)).
+T975 = {2: 12.706205, 3: 4.302653}
+
+
 def test_summary_rows_match_hand_computation(sweep: Path) -> None:
     for key, (algo, lr) in [("Pendulum-v1 td3 algo.lr=0.001", ("td3", 0.001)),
                             ("Pendulum-v1 sac", ("sac", 0.001)),
@@ -149,11 +163,12 @@ def test_summary_rows_match_hand_computation(sweep: Path) -> None:
         assert row.seeds == x.size and sorted(row.seed_list) == list(range(x.size))
         assert row.final_return_mean == pytest.approx(x.mean())
         assert row.final_return_std == pytest.approx(x.std(ddof=1))
-        assert row.final_return_iqm == pytest.approx(np.sort(x)[x.size // 4:x.size - x.size // 4]
-                                                     .mean())
-        means = x[np.random.default_rng(0).integers(0, x.size, (2000, x.size))].mean(axis=1)
-        expected = np.percentile(means, [2.5, 97.5])
-        assert [row.ci95_lo, row.ci95_hi] == pytest.approx(list(expected))
+        assert row.final_return_iqm is None  # 2-3 seeds: the IQM would equal the mean
+        # 2-3 seeds: the Student-t interval mean ± t * s / sqrt(n).
+        half = T975[x.size] * x.std(ddof=1) / np.sqrt(x.size)
+        assert row.ci_method == "t"
+        assert [row.ci95_lo, row.ci95_hi] == pytest.approx([x.mean() - half, x.mean() + half],
+                                                           rel=1e-6)
         assert row.ci95_lo is not None and row.ci95_hi is not None
         assert row.ci95_lo <= row.final_return_mean <= row.ci95_hi
         assert (row.steps_min, row.steps_max) == (10000, 10000)
@@ -180,9 +195,9 @@ def test_alignment_interpolates_within_each_run_only(sweep: Path) -> None:
     # 7500: only the two longer runs contribute (750 and 850).
     assert st.count[col[7500]] == 2 and st.mean[col[7500]] == pytest.approx(800.0)
     assert st.lo[col[7500]] <= 800.0 <= st.hi[col[7500]]
-    # 500: one run covers it -> its value, zero-width band.
-    assert st.count[col[500]] == 1
-    assert st.mean[col[500]] == st.lo[col[500]] == st.hi[col[500]] == pytest.approx(150.0)
+    # 500: one run covers it -> its value, no band (NaN bounds).
+    assert st.count[col[500]] == 1 and st.mean[col[500]] == pytest.approx(150.0)
+    assert np.isnan(st.lo[col[500]]) and np.isnan(st.hi[col[500]])
 
 
 def test_resumed_run_keeps_the_purged_curve(tmp_path: Path) -> None:
@@ -232,13 +247,21 @@ def test_cli_writes_png_markdown_and_json(sweep: Path, tmp_path: Path) -> None:
         assert png.startswith(PNG_SIGNATURE) and len(png) > 1000
     md = (out / "results.md").read_text()
     assert md in proc.stdout
-    table = [line for line in md.splitlines() if line.startswith("| ") and "---" not in line]
+    groups_md = md.split("## Aggregate across envs")[0]
+    table = [line for line in groups_md.splitlines()
+             if line.startswith("| ") and "---" not in line]
     assert len(table) == 1 + 4  # header + one row per group
     assert "| Pendulum-v1 | td3 | algo.lr=0.0003 | 2 |" in md
-    rows = json.loads((out / "results.json").read_text())["rows"]
+    assert "| 95% t-CI |" in table[0]  # 2-3 seeds everywhere: Student t
+    payload = json.loads((out / "results.json").read_text())
+    rows = payload["rows"]
     assert [(r["algo"], r["overrides"], r["seeds"]) for r in rows] == [
         ("ddpg", "", 3), ("sac", "", 3), ("td3", "algo.lr=0.0003", 2), ("td3", "algo.lr=0.001", 3),
     ]
+    # Two envs: the aggregate comes automatically (here each method has runs in one env).
+    assert (out / "aggregate.png").read_bytes().startswith(PNG_SIGNATURE)
+    assert [len(r["envs"]) for r in payload["aggregate"]["rows"]] == [1, 1, 1, 1]
+    assert "| 1 of 2 (Hopper-v5) |" in md
 
 
 @pytest.mark.parametrize("case", ["missing", "empty"])
@@ -259,5 +282,177 @@ def test_single_seed_row_has_no_std_or_ci(tmp_path: Path) -> None:
     make_run(tmp_path / "r", "sac", "Pendulum-v1", 0, [10, 20], [1.0, 5.0])
     runs: list[Run] = [load_run(tmp_path / "r")]
     row = summarize(group_runs(runs)[0])
-    assert row.seeds == 1 and row.final_return_mean == 5.0 and row.final_return_iqm == 5.0
+    assert row.seeds == 1 and row.final_return_mean == 5.0 and row.final_return_iqm is None
     assert row.final_return_std is None and row.ci95_lo is None and row.ci95_hi is None
+    assert row.ci_method == "none"
+
+
+# --------------------------------------------------------------------------- several envs
+
+# (env, algo): (first eval return, final returns per seed).
+MULTI = {
+    ("Pendulum-v1", "td3"): (-1300.0, [-200.0, -180.0, -150.0, -400.0, -170.0]),
+    ("Pendulum-v1", "sac"): (-1200.0, [-160.0, -190.0, -300.0]),
+    ("Pendulum-v1", "ddpg"): (-1250.0, [-350.0]),
+    ("Hopper-v5", "td3"): (10.0, [3000.0, 2500.0, 2800.0, 1000.0, 3100.0]),
+    ("Hopper-v5", "sac"): (20.0, [2000.0, 2600.0, 2200.0]),
+}
+
+
+@pytest.fixture(scope="module")
+def multi_env(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Two envs: td3 x 5 seeds (bootstrap CI) and sac x 3 seeds (t-CI) in both, ddpg x 1
+    seed (no CI) in Pendulum only; each curve goes from its first eval return to its final."""
+    root = tmp_path_factory.mktemp("multi_env")
+    for (env, algo), (start, finals) in MULTI.items():
+        for seed, final in enumerate(finals):
+            make_run(root / env.split("-")[0] / algo / f"seed{seed}", algo, env, seed,
+                     [1000, 2000], [start, final])
+    return root
+
+
+def _expected_aggregate(algo: str) -> tuple[float, list[np.ndarray]]:
+    """Hand computation: per env 0 = the lowest eval return, 1 = the best final return."""
+    scores = []
+    for env in ("Hopper-v5", "Pendulum-v1"):  # the strata in sorted env order
+        mine = [v for (e, _), v in MULTI.items() if e == env]
+        low = min(min(start, *finals) for start, finals in mine)
+        high = max(max(finals) for _, finals in mine)
+        scores.append((np.array(MULTI[(env, algo)][1]) - low) / (high - low))
+    return iqm(np.concatenate(scores)), scores
+
+
+def _main(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    from drlzoo.analysis.plot import main
+
+    code = 0
+    try:
+        main(list(args))
+    except SystemExit as e:
+        code = int(e.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cli_aggregate_across_envs(multi_env: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    proc = _run_cli(str(multi_env), "--out", str(out), "--resamples", "1000")
+    assert proc.returncode == 0, proc.stderr
+    for name in ("Pendulum", "Hopper", "aggregate"):
+        assert (out / f"{name}.png").read_bytes().startswith(PNG_SIGNATURE)
+    md = (out / "results.md").read_text()
+    assert md in proc.stdout
+    # Per group: the CI named by the number of seeds, IQM only from 4 seeds on.
+    assert "| 95% CI (t / bootstrap) |" in md
+    lines = {tuple(c.strip() for c in line.split("|")[1:4]): line for line in md.splitlines()
+             if line.startswith("| ") and "---" not in line}
+    assert lines[("Pendulum-v1", "ddpg", "—")].endswith("| — | — | — (1 seed) | 2000–2000 |")
+    assert "] (t) |" in lines[("Hopper-v5", "sac", "—")]
+    assert "| — | [" in lines[("Hopper-v5", "sac", "—")]  # 3 seeds: no IQM
+    assert "] (bootstrap) |" in lines[("Hopper-v5", "td3", "—")]
+    # IQM of 5: the middle 3 of 1000, 2500, 2800, 3000, 3100.
+    assert "| 2766.67 | [" in lines[("Hopper-v5", "td3", "—")]
+    # Across envs: IQM of normalised scores, stratified bootstrap CI.
+    assert "## Aggregate across envs" in md and "IQM of normalised score (all envs)" in md
+    payload = json.loads((out / "results.json").read_text())
+    agg = payload["aggregate"]
+    assert agg["resamples"] == 2000 and agg["seed"] == 0
+    assert agg["normalization"]["Hopper-v5"] == {"low": 10.0, "high": 3100.0, "source": "sweep"}
+    assert agg["normalization"]["Pendulum-v1"] == {"low": -1300.0, "high": -150.0,
+                                                   "source": "sweep"}
+    by_algo = {r["algo"]: r for r in agg["rows"]}
+    assert by_algo["ddpg"]["envs"] == ["Pendulum-v1"]
+    # One run per env: resampling cannot vary it, so no (fake zero-width) interval.
+    assert by_algo["ddpg"]["ci95_lo"] is None and by_algo["ddpg"]["ci95_hi"] is None
+    assert "| 1 of 2 (Pendulum-v1) | 1 | 0.826 | — (1 run per env) |" in md
+    for algo in ("sac", "td3"):
+        point, scores = _expected_aggregate(algo)
+        r = by_algo[algo]
+        assert r["envs"] == ["Hopper-v5", "Pendulum-v1"]
+        assert r["runs_per_env"] == [len(s) for s in scores]
+        assert r["iqm"] == pytest.approx(point)
+        assert (r["iqm"], r["ci95_lo"], r["ci95_hi"]) == pytest.approx(
+            stratified_bootstrap_ci(scores, resamples=2000, seed=0))
+        assert r["ci95_lo"] <= r["iqm"] <= r["ci95_hi"]
+
+
+def test_legend_names_the_interval(multi_env: Path) -> None:
+    groups = {f"{g.env} {g.algo}": g for g in group_runs(
+        [load_run(d) for d in find_run_dirs([multi_env])])}
+    labels = {}
+    for key, g in groups.items():
+        grid = step_grid(g.runs)
+        labels[key] = curve_label(g, curve_stats(align(g.runs, grid), grid, resamples=200))
+    assert labels["Pendulum-v1 td3"] == "td3 (n=5, 95% bootstrap CI)"
+    assert labels["Pendulum-v1 sac"] == "sac (n=3, 95% t-CI)"
+    assert labels["Pendulum-v1 ddpg"] == "ddpg (1 seed)"
+    assert band_note({"t", "bootstrap", "none"}) == (
+        "shaded 95% CI of the mean: t-CI for 2–4 runs, bootstrap for 5+; no band for 1 run")
+
+
+def test_cli_normalize_and_aggregate_off(
+    multi_env: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "given"
+    code, stdout, err = _main(capsys, str(multi_env), "--out", str(out), "--resamples", "200",
+                              "--aggregate-resamples", "500", "--normalize",
+                              "Pendulum=-1500:0", "--normalize", "Hopper-v5=0:4000")
+    assert code == 0, err
+    agg = json.loads((out / "results.json").read_text())["aggregate"]
+    assert agg["resamples"] == 500
+    assert agg["normalization"] == {
+        "Hopper-v5": {"low": 0.0, "high": 4000.0, "source": "given"},
+        "Pendulum-v1": {"low": -1500.0, "high": 0.0, "source": "given"},
+    }
+    sac = next(r for r in agg["rows"] if r["algo"] == "sac")
+    scores = [np.array(MULTI[("Hopper-v5", "sac")][1]) / 4000,
+              (np.array(MULTI[("Pendulum-v1", "sac")][1]) + 1500) / 1500]
+    assert sac["iqm"] == pytest.approx(iqm(np.concatenate(scores)))
+    assert "| Hopper-v5 | 0 | 4000 | given |" in stdout
+    off = tmp_path / "off"
+    code, stdout, err = _main(capsys, str(multi_env), "--out", str(off), "--resamples", "200",
+                              "--aggregate", "off")
+    assert code == 0, err
+    assert json.loads((off / "results.json").read_text())["aggregate"] is None
+    assert not (off / "aggregate.png").exists() and "Aggregate" not in stdout
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--aggregate", "maybe"], r"--aggregate: invalid choice: 'maybe' \(choose from "
+                               r"'?auto'?, '?on'?, '?off'?\)"),
+    (["--normalize", "Pendulum"], r"--normalize expects ENV=LOW:HIGH .*got 'Pendulum'"),
+    (["--normalize", "Hopper=1:x"], r"--normalize expects ENV=LOW:HIGH"),
+    (["--normalize", "Hopper=5:1"], r"--normalize Hopper=5:1: HIGH must be greater than LOW"),
+    (["--normalize", "Walker2d=0:1"], r"--normalize Walker2d: matches no env of the runs "
+                                      r"\(envs: Hopper-v5, Pendulum-v1\)"),
+    (["--normalize", "Hopper=0:1", "--normalize", "Hopper=0:2"], r"more than once for Hopper"),
+    (["--aggregate", "off", "--normalize", "Hopper=0:1"], r"drop --aggregate off"),
+    (["--aggregate-resamples", "0"], r"--aggregate-resamples must be a positive integer"),
+])
+def test_cli_aggregate_errors_give_one_line(
+    args: list[str], message: str, multi_env: Path, tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    code, _, err = _main(capsys, str(multi_env), "--out", str(tmp_path / "out"), *args)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("drlzoo: error:"), err
+    assert re.search(message, lines[0]), lines[0]
+    assert not (tmp_path / "out").exists()  # refused before anything is written
+
+
+def test_cli_refuses_an_env_it_cannot_normalise(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    for env in ("CartPole-v1", "Acrobot-v1"):
+        for seed in range(2):
+            value = 500.0 if env == "CartPole-v1" else -100.0 + seed
+            make_run(tmp_path / "runs" / env / f"seed{seed}", "dqn", env, seed, [1000, 2000],
+                     [value, value])
+    code, _, err = _main(capsys, str(tmp_path / "runs"), "--out", str(tmp_path / "out"))
+    assert code == 2 and err.count("\n") == 1
+    assert "cannot normalise CartPole-v1: every eval return of its runs is 500" in err
+    assert "--normalize CartPole-v1=LOW:HIGH" in err
+    code, _, err = _main(capsys, str(tmp_path / "runs"), "--out", str(tmp_path / "out"),
+                         "--normalize", "CartPole=0:500")
+    assert code == 0, err
