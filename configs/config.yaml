@@ -25,6 +25,14 @@ checkpoint:
 log:
   every: 1000           # env steps between loss/ and perf/ TensorBoard scalars
   progress: true        # console progress bar
+  wandb: false          # mirror the config and the TensorBoard scalars to Weights & Biases
+  wandb_project: drlzoo # W&B project
+  wandb_entity: null    # W&B user or team; null: the account's default entity
+  wandb_group: null     # W&B group; null: the sweep dir's name in a multirun (-m), else none
+  wandb_tags: []        # W&B tags, e.g. [baseline,cpu]
+  mlflow: false         # log params, metrics, summary.json and best.pt to MLflow
+  mlflow_uri: null      # MLflow tracking URI; null: $MLFLOW_TRACKING_URI, else MLflow's default
+  mlflow_experiment: drlzoo  # MLflow experiment (created if missing)
 resume: null            # a run dir to continue from its last checkpoint (README: Long runs)
 
 hydra:
@@ -40,7 +48,9 @@ hydra:
         # in one dir, which the trainer refuses: the configs differ).
         exclude_keys: [algo, env, seed, sweep, threads, device, resume, log.progress,
                        log.every, eval.every, eval.episodes, checkpoint.every,
-                       checkpoint.buffer]
+                       checkpoint.buffer, log.wandb, log.wandb_project, log.wandb_entity,
+                       log.wandb_group, log.wandb_tags, log.mlflow, log.mlflow_uri,
+                       log.mlflow_experiment]
   run:
     dir: runs/${env_name:${env.id}}/${algo.name}/${now:%Y-%m-%d_%H-%M-%S}_seed${seed}
   sweep:

@@ -63,6 +63,18 @@ class CheckpointConfig:
 class LogConfig:
     every: int = 1000  # env steps between loss/perf scalars (metrics are reduced in between)
     progress: bool = True  # console progress bar
+    # Experiment tracking (runs/tracking.py, the [tracking] extra). W&B: the config and the
+    # TensorBoard scalars; the group defaults to the sweep dir's name in a multirun.
+    wandb: bool = False
+    wandb_project: str = "drlzoo"
+    wandb_entity: str | None = None  # None: the W&B account's default entity
+    wandb_group: str | None = None
+    wandb_tags: list[str] = field(default_factory=list)
+    # MLflow: params, metrics, summary.json and checkpoints/best.pt. mlflow_uri None:
+    # $MLFLOW_TRACKING_URI, else MLflow's own default (MLflow 3: sqlite:///mlflow.db).
+    mlflow: bool = False
+    mlflow_uri: str | None = None
+    mlflow_experiment: str = "drlzoo"
 
 
 def require_positive(prefix: str, **values: float) -> None:
@@ -139,6 +151,19 @@ def sweep_variant(override_dirname: str) -> str:
     return f"{override_dirname}/" if override_dirname else ""
 
 
+def _check_tracking(cfg: LogConfig) -> None:
+    """Names W&B and MLflow would refuse only once the run has started."""
+    if cfg.wandb:
+        if not re.fullmatch(r"[^/\\#?%:]{1,128}", cfg.wandb_project):
+            raise ConfigError("log.wandb_project must be 1 to 128 characters without "
+                              f"/ \\ # ? % :, got {cfg.wandb_project!r}")
+        for tag in cfg.wandb_tags:
+            if not 1 <= len(str(tag)) <= 64:
+                raise ConfigError(f"log.wandb_tags: {tag!r}: a W&B tag has 1 to 64 characters")
+    if cfg.mlflow and not cfg.mlflow_experiment.strip():
+        raise ConfigError("log.mlflow_experiment must be a non-empty experiment name")
+
+
 def validate(cfg: TrainConfig) -> None:
     """Checks that types alone cannot express; raises ConfigError naming the key."""
     if cfg.total_steps <= 0:
@@ -151,6 +176,7 @@ def validate(cfg: TrainConfig) -> None:
         raise ConfigError(f"checkpoint.every must be >= 0, got {cfg.checkpoint.every}")
     if cfg.log.every <= 0:
         raise ConfigError(f"log.every must be a positive integer, got {cfg.log.every}")
+    _check_tracking(cfg.log)
     require_probability("eval", epsilon=cfg.eval.epsilon)
     require_probability("env", flicker=cfg.env.flicker)
     if cfg.env.frame_stack is not None:

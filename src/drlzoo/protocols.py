@@ -102,6 +102,10 @@ class OnPolicyAgent(Agent, Protocol):
         """Learn from one rollout; returns detached scalar metrics."""
         ...
 
+    def set_progress(self, fraction: float) -> None:
+        """The fraction of ``total_steps`` done, before each update (PPO's schedules)."""
+        ...
+
 
 @runtime_checkable
 class HogwildAgent(OnPolicyAgent, Protocol):

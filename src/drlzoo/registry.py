@@ -30,6 +30,7 @@ from drlzoo.agents.ddpg import DDPG, DDPGConfig
 from drlzoo.agents.dqn import DQN, DQNConfig
 from drlzoo.agents.drqn import DRQN, DRQNConfig
 from drlzoo.agents.naf import NAF, NAFConfig
+from drlzoo.agents.ppo import PPO, PPOConfig
 from drlzoo.agents.sac import SAC, SACConfig
 from drlzoo.agents.td3 import TD3, TD3Config
 from drlzoo.agents.trpo import TRPO, TRPOConfig
@@ -85,6 +86,7 @@ ALGOS: dict[str, AlgoSpec] = {
     "drqn": AlgoSpec(DRQNConfig, DRQN, DISCRETE, OffPolicyLoop, make_sequence_buffer),
     "a2c": _on_policy(A2CConfig, A2C),
     "trpo": _on_policy(TRPOConfig, TRPO),
+    "ppo": _on_policy(PPOConfig, PPO),
     # A2C's update by Hogwild worker processes into shared parameters: the third loop. The
     # storage is one worker's rollout store (each worker makes its own).
     "a3c": AlgoSpec(A3CConfig, A3C, BOTH, AsyncLoop, make_rollout),

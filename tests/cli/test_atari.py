@@ -1,5 +1,5 @@
 """Atari smoke tests: 5,000 steps of DQN on Pong through the CLI run, log and checkpoint;
-DRQN on FlickeringPong and A2C, A3C and TRPO on Pong train and evaluate; the Atari env
+DRQN on FlickeringPong and A2C, A3C, TRPO and PPO on Pong train and evaluate; the Atari env
 configs' evaluation protocol."""
 
 from __future__ import annotations
@@ -98,6 +98,7 @@ def test_drqn_on_flickering_pong_trains_and_evaluates(tmp_path: Path) -> None:
 @pytest.mark.parametrize("algo,extra", [
     ("a2c", ["algo.num_envs=2"]),
     ("a3c", ["algo.workers=2"]),
+    ("ppo", ["algo.num_envs=2", "algo.n_steps=32", "algo.batch_size=32", "algo.n_epochs=2"]),
     ("trpo", ["algo.num_envs=2", "algo.n_steps=32", "algo.vf_batch_size=32", "algo.cg_iters=3",
               "algo.vf_epochs=1"]),
 ])

@@ -26,12 +26,20 @@ AGENTS = [
     ("trpo", "Pendulum", ["algo.n_steps=256"]),
     ("a2c", "Pendulum", ["algo.normalize_obs=true", "algo.normalize_reward=true"]),
     ("trpo", "CartPole", ["algo.n_steps=256", "algo.normalize_obs=true"]),
+    ("ppo", "CartPole", ["algo.n_steps=16", "algo.batch_size=32", "algo.n_epochs=2"]),
+    ("ppo", "Pendulum", ["algo.n_steps=64", "algo.batch_size=64", "algo.n_epochs=2"]),
+    ("ppo", "Pendulum", ["algo.n_steps=64", "algo.batch_size=48", "algo.n_epochs=2",
+                         "algo.clip_range_vf=0.2", "algo.target_kl=0.01",
+                         "algo.normalize_obs=true", "algo.normalize_reward=true",
+                         "algo.lr_schedule=linear", "algo.clip_range_schedule=linear"]),
     ("a3c", "CartPole", []),
     ("a3c", "Pendulum", ["algo.normalize_obs=true"]),
     # Frames: the Nature CNN (shared by policy and value in A2C/A3C, one each in TRPO).
     ("a2c", "Pong", ["algo.num_envs=2"]),
     ("trpo", "Pong", ["algo.num_envs=2", "algo.n_steps=16", "algo.vf_batch_size=16"]),
     ("a3c", "Pong", []),
+    ("ppo", "Pong", ["algo.num_envs=2", "algo.n_steps=16", "algo.batch_size=16",
+                     "algo.n_epochs=1"]),
 ]
 # A3C's runs are asynchronous: two runs with one seed need not be equal, so the same-seed
 # test leaves it out (loops/asynchronous.py). tests/unit/agents/test_a3c.py checks instead

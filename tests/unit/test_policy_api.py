@@ -45,6 +45,8 @@ CASES: dict[str, tuple[str, list[str]]] = {
     "per_dqn": ("CartPole", OFF),
     "drqn": ("CartPoleNoVel", [*OFF, "algo.recurrent_hidden=8", "algo.seq_len=4"]),
     "a2c": ("Pendulum", [*ON, "algo.normalize_obs=true", "algo.num_envs=2"]),
+    "ppo": ("Pendulum", [*ON, "algo.num_envs=2", "algo.n_steps=50", "algo.batch_size=50",
+                         "algo.normalize_obs=true"]),
     "trpo": ("CartPole", [*ON, "algo.n_steps=100", "algo.vf_batch_size=50"]),
     "a3c": ("CartPole", [*ON, "algo.workers=2"]),
 }

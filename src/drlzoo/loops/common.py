@@ -74,6 +74,12 @@ class MetricMeans:
         return means
 
 
+def metric_tag(name: str) -> str:
+    """The TensorBoard tag of an update metric: ``loss/<name>``, unless the agent named the
+    section itself (``train/approx_kl``: a diagnostic, not a loss term), which is kept as is."""
+    return name if "/" in name else f"loss/{name}"
+
+
 def check_finite(metrics: dict[str, torch.Tensor], step: int, update: int) -> None:
     """Stop on the first NaN/inf metric of an update, naming it: one fused check per update
     (about 10 us against milliseconds for the update itself)."""
@@ -81,7 +87,7 @@ def check_finite(metrics: dict[str, torch.Tensor], step: int, update: int) -> No
         return
     name, value = next((k, float(v)) for k, v in metrics.items() if not math.isfinite(float(v)))
     raise NonFiniteError(
-        f"non-finite loss: loss/{name} = {value} at step {step} (gradient step {update})"
+        f"non-finite loss: {metric_tag(name)} = {value} at step {step} (gradient step {update})"
     )
 
 
@@ -233,7 +239,7 @@ class LoopBase:
         """``perf/sps`` since the last call and the metric means; returns the new mark."""
         now, s = time.perf_counter(), self.state
         sps = (s.step - step_log) / max(now - t_log, 1e-9)
-        scalars = {f"loss/{k}": v for k, v in self.metrics.pop().items()}
+        scalars = {metric_tag(k): v for k, v in self.metrics.pop().items()}
         self.logger.scalars({"perf/sps": sps, **scalars}, s.step)
         self.logger.advance_to(s.step)
         return now, s.step

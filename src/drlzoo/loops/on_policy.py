@@ -190,6 +190,10 @@ class OnPolicyLoop(LoopBase):
             before = s.step
             obs, last_values = self.collect(obs, ep_return, ep_length)
             self.storage.compute_returns_and_advantages(last_values, algo.gamma, algo.gae_lambda)
+            # Schedules (PPO's lr and clip range) are functions of the restored step counter,
+            # so a resumed run repeats them exactly; the fraction after this rollout, as SB3.
+            # (Every on-policy agent has it through RolloutActor; OnPolicyAgent lacks it.)
+            self.agent.set_progress(s.step / cfg.total_steps)
             update_metrics = self.agent.update(self.storage.get())
             s.updates += 1
             check_finite(update_metrics, s.step, s.updates)

@@ -47,6 +47,7 @@ from drlzoo.runs.resume import resumed_config
 from drlzoo.runs.rng import seed_everything
 from drlzoo.runs.rundir import check_writable, has_events, save_hydra_files
 from drlzoo.runs.summary import completed_summary, make_summary, write_summary
+from drlzoo.runs.tracking import TrackedLogger, Tracking, check_installed
 
 log = logging.getLogger("drlzoo")
 
@@ -159,6 +160,7 @@ def train(cfg: DictConfig, run_dir: Path, explicit: set[str] | None = None) -> d
                                      state["loop"]["counters"])
     else:
         container = OmegaConf.to_container(cfg, resolve=True)  # type: ignore[assignment]
+    check_installed(tc.log)  # log.wandb / log.mlflow without the package: refused here
     check_writable(run_dir)
     if tc.threads != "auto":
         torch.set_num_threads(int(tc.threads))
@@ -175,54 +177,59 @@ def _start(cfg: DictConfig, tc: TrainConfig, container: dict[str, Any],
     files and run it."""
     ckpt_path = checkpoint_path(run_dir)
     env, eval_env, agent, storage = build(tc, device)
-    start_step = 0
-    if state is None:
-        save_hydra_files(cfg, run_dir)  # only now: every check above has passed
-        # A run killed before its first checkpoint restarts from scratch; hide its points.
-        purge_step = 0 if has_events(run_dir) else None
-    else:
-        start_step = int(state["loop"]["counters"]["step"])
-        purge_step = start_step + 1  # points up to the checkpoint's step are kept
-    logger = RunLogger(run_dir, tc.total_steps, initial_step=start_step,
-                       progress=tc.log.progress, purge_step=purge_step)
-    control = RunControl()
-
-    def checkpoint() -> None:
-        payload = checkpoint_payload(tc, container, agent, loop)
-        bad = first_nonfinite(payload["agent"], "agent")
-        if bad is not None:
-            raise NonFiniteError(f"non-finite parameter {bad} at step {loop.state.step}")
-        save_checkpoint(ckpt_path, payload)
-
-    def save_best() -> None:  # the policy only: it never changes the training state
-        s = loop.state
-        save_checkpoint(best_path(run_dir),
-                        best_payload(tc, container, agent, s.step, s.best_eval_mean))
-
-    loop: LoopBase = spec_of(tc.algo.name).loop(
-        tc, agent, env, eval_env, storage, logger, device, checkpoint, control
-    )
-    loop.best_fn = save_best
-    if state is not None:
-        remove_stale_tmp(ckpt_path)
-        remove_stale_tmp(best_path(run_dir))
-        restore(state, agent, loop)
-        log.info("resuming %s on %s from step %d (%s) to %d -> %s", tc.algo.name, tc.env.id,
-                 start_step, loop.describe(), tc.total_steps, run_dir)
-    else:
-        log.info("training %s on %s for %d steps -> %s", tc.algo.name, tc.env.id,
-                 tc.total_steps, run_dir)
+    # W&B and MLflow, if enabled: the last check (a tracker that cannot start is refused),
+    # and before the TensorBoard writer, whose log dir W&B watches.
+    tracking = Tracking.start(tc, container, run_dir, resumed=state is not None)
     try:
-        return _run(tc, container, loop, logger, control)
+        start_step = 0
+        if state is None:
+            save_hydra_files(cfg, run_dir)  # only now: every check above has passed
+            # A run killed before its first checkpoint restarts from scratch; hide its points.
+            purge_step = 0 if has_events(run_dir) else None
+        else:
+            start_step = int(state["loop"]["counters"]["step"])
+            purge_step = start_step + 1  # points up to the checkpoint's step are kept
+        logger = TrackedLogger(tracking, run_dir, tc.total_steps, initial_step=start_step,
+                               progress=tc.log.progress, purge_step=purge_step)
+        control = RunControl()
+
+        def checkpoint() -> None:
+            payload = checkpoint_payload(tc, container, agent, loop)
+            bad = first_nonfinite(payload["agent"], "agent")
+            if bad is not None:
+                raise NonFiniteError(f"non-finite parameter {bad} at step {loop.state.step}")
+            save_checkpoint(ckpt_path, payload)
+
+        def save_best() -> None:  # the policy only: it never changes the training state
+            s = loop.state
+            save_checkpoint(best_path(run_dir),
+                            best_payload(tc, container, agent, s.step, s.best_eval_mean))
+
+        loop: LoopBase = spec_of(tc.algo.name).loop(
+            tc, agent, env, eval_env, storage, logger, device, checkpoint, control
+        )
+        loop.best_fn = save_best
+        if state is not None:
+            remove_stale_tmp(ckpt_path)
+            remove_stale_tmp(best_path(run_dir))
+            restore(state, agent, loop)
+            log.info("resuming %s on %s from step %d (%s) to %d -> %s", tc.algo.name,
+                     tc.env.id, start_step, loop.describe(), tc.total_steps, run_dir)
+        else:
+            log.info("training %s on %s for %d steps -> %s", tc.algo.name, tc.env.id,
+                     tc.total_steps, run_dir)
+        return _run(tc, container, loop, logger, control, tracking)
     finally:
         env.close()
         eval_env.close()
+        tracking.finish(None, "failed")  # a no-op once _run has finished it with the summary
 
 
 def _run(tc: TrainConfig, container: dict[str, Any], loop: LoopBase, logger: RunLogger,
-         control: RunControl) -> dict[str, Any]:
+         control: RunControl, tracking: Tracking) -> dict[str, Any]:
     """Run the loop and end the run whatever happens: hparams, the final checkpoint,
-    summary.json, then the exit status (an exception or ``sys.exit``)."""
+    summary.json, the tracked runs (W&B, MLflow), then the exit status (an exception or
+    ``sys.exit``)."""
     run_dir, ckpt_path = logger.run_dir, checkpoint_path(logger.run_dir)
     status, error, forced = "failed", None, False
     try:
@@ -258,6 +265,7 @@ def _run(tc: TrainConfig, container: dict[str, Any], loop: LoopBase, logger: Run
             write_summary(run_dir, summary)
         except OSError as e:
             log.error("could not write %s: %s", run_dir / "summary.json", e)
+        tracking.finish(summary, status)
     log.info("%s: final eval return %.1f ± %.1f (%d steps, %.0f s)", status,
              s.last_eval_mean, s.last_eval_std, s.step, s.wall_time)
     if error is not None:

@@ -20,7 +20,10 @@ from typing import Any
 
 from drlzoo.errors import ConfigError
 
-RUNTIME_KEYS = ("total_steps", "resume", "threads", "device", "log.progress")
+RUNTIME_KEYS = ("total_steps", "resume", "threads", "device", "log.progress",
+                # where a run is mirrored, not what it computes (runs/tracking.py)
+                "log.wandb", "log.wandb_project", "log.wandb_entity", "log.wandb_group",
+                "log.wandb_tags", "log.mlflow", "log.mlflow_uri", "log.mlflow_experiment")
 # A config-group override names the group; what it chooses is the algorithm's name or the
 # env's id (``algo=sac`` says nothing about ``algo.actor_lr``, which the run may have set).
 GROUP_KEYS = {"algo": "algo.name", "env": "env.id"}
