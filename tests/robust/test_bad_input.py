@@ -8,7 +8,9 @@ import json
 import os
 import resource
 import shutil
+import struct
 import subprocess
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -70,9 +72,17 @@ def test_truncated_checkpoint(run_dir: Path) -> None:
 
 
 def test_corrupted_checkpoint(run_dir: Path) -> None:
-    # Flip bytes inside the stored tensors: torch.load alone would load the garbage silently.
+    # Flip bytes inside the largest stored tensor (the zip entry of the most bytes): torch.load
+    # alone would load the garbage silently. (Not "the middle of the file": where that falls
+    # depends on how long the stored config is.)
     data = bytearray(ckpt(run_dir).read_bytes())
-    middle = len(data) // 2
+    with zipfile.ZipFile(ckpt(run_dir)) as z:
+        entry = max(z.infolist(), key=lambda i: i.file_size)
+    assert entry.compress_type == zipfile.ZIP_STORED and entry.file_size >= 256
+    # The entry's data follows its 30-byte local header, name and extra field.
+    name_len, extra_len = struct.unpack("<HH", data[entry.header_offset + 26:
+                                                    entry.header_offset + 30])
+    middle = entry.header_offset + 30 + name_len + extra_len + entry.file_size // 2
     data[middle : middle + 64] = bytes(b ^ 0xFF for b in data[middle : middle + 64])
     ckpt(run_dir).write_bytes(bytes(data))
     one_error(resume(run_dir), "is corrupted: checksum mismatch in entry")
