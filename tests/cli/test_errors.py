@@ -7,9 +7,21 @@ import subprocess
 import sys
 from pathlib import Path
 
+import gymnasium as gym
 import pytest
 
-VALID_ALGOS = "a2c, a3c, ddpg, double_dqn, dqn, drqn, dueling_dqn, naf, per_dqn, sac, td3, trpo"
+from drlzoo.registry import ALGOS
+
+VALID_ALGOS = ", ".join(sorted(ALGOS))
+
+
+def handling(space: gym.Space) -> str:
+    """The algorithms the registry lists for an action space, as the error names them."""
+    return ", ".join(sorted(n for n, spec in ALGOS.items()
+                            if isinstance(space, spec.action_spaces)))
+
+
+FOR_DISCRETE, FOR_BOX = handling(gym.spaces.Discrete(2)), handling(gym.spaces.Box(-1, 1))
 CASES = [
     # (overrides, the whole error line after "drlzoo: error: ")
     (["algo=foo"], f"unknown algo 'foo'; valid: {VALID_ALGOS}"),
@@ -25,8 +37,7 @@ CASES = [
     (["total_steps=0"], "total_steps must be a positive integer, got 0"),
     (["total_steps=-5"], "total_steps must be a positive integer, got -5"),
     (["env=CartPole"], "algo=td3 needs a continuous (Box) action space, but CartPole-v1 has "
-                       "Discrete(2). Algorithms for this action space: a2c, a3c, double_dqn, "
-                       "dqn, drqn, dueling_dqn, per_dqn, trpo"),
+                       f"Discrete(2). Algorithms for this action space: {FOR_DISCRETE}"),
     (["env.id=Zzzz-v0"], "env.id='Zzzz-v0' is not a registered Gymnasium environment. If your "
                          "package registers it, pass env.imports=[your.module]."),
     (["env.id=HalfCheeta-v5"], "env.id='HalfCheeta-v5' is not a registered Gymnasium "
@@ -43,11 +54,10 @@ CASES = [
     (["algo.policy_delay=0"], "algo.policy_delay must be > 0, got 0"),
     (["algo=dqn", "env=Pendulum"], "algo=dqn needs a discrete (Discrete) action space, but "
                                    "Pendulum-v1 has Box(-1.0, 1.0, (1,), float32). Algorithms "
-                                   "for this action space: a2c, a3c, ddpg, naf, sac, td3, trpo"),
+                                   f"for this action space: {FOR_BOX}"),
     (["algo=naf", "env=CartPole"], "algo=naf needs a continuous (Box) action space, but "
                                    "CartPole-v1 has Discrete(2). Algorithms for this action "
-                                   "space: a2c, a3c, double_dqn, dqn, drqn, dueling_dqn, "
-                                   "per_dqn, trpo"),
+                                   f"space: {FOR_DISCRETE}"),
     (["algo=a3c", "env=CartPole", "algo.workers=0"], "algo.workers must be > 0, got 0"),
     (["eval.every=-1"], "eval.every must be >= 0 (0 = only at the end), got -1"),
     (["eval.episodes=0"], "eval.episodes must be a positive integer, got 0"),
