@@ -1,8 +1,11 @@
-"""A2C and TRPO on CartPole-v1 and InvertedPendulum-v5 within 200,000 env steps.
+"""A2C, TRPO and PPO on CartPole-v1 and InvertedPendulum-v5 within 200,000 env steps, each
+with its shipped settings (tuned/ files included: PPO's are SB3 rl-zoo's; for PPO,
+``total_steps=200000`` replaces the tuned total, so CartPole's linear schedules run over
+200,000 steps, not rl-zoo's 100,000).
 
 The bars are the issue's: a mean deterministic evaluation return >= 475 on CartPole-v1
 (max 500) and >= 900 on InvertedPendulum-v5 (max 1000), reached within 200,000 env steps
-(summed over the vector env's copies); SB3 rl-zoo's A2C and TRPO solve both (CartPole 500,
+(summed over the vector env's copies); SB3 rl-zoo's A2C, TRPO and PPO solve both (CartPole 500,
 InvertedPendulum 1000). Evaluations: every 10,000 steps, 10 episodes; "reached" is the best
 one, as in the DQN tests, and the run stops there (``eval.stop_return``). Exactly the command
 a user types, e.g.
@@ -23,7 +26,7 @@ BARS = {"CartPole": 475.0, "InvertedPendulum": 900.0}
 
 @pytest.mark.learning
 @pytest.mark.parametrize("env", ["CartPole", "InvertedPendulum"])
-@pytest.mark.parametrize("algo", ["a2c", "trpo"])
+@pytest.mark.parametrize("algo", ["a2c", "trpo", "ppo"])
 def test_on_policy_within_200k_steps(algo: str, env: str, tmp_path: Path) -> None:
     cfg = compose_config(f"algo={algo}", f"env={env}", "total_steps=200000", "seed=0",
                          "threads=1", "log.progress=false", "eval.every=10000",

@@ -11,7 +11,7 @@ from typing import Any
 import gymnasium as gym
 import torch
 from omegaconf import MISSING
-from torch import Tensor
+from torch import Tensor, nn
 
 from drlzoo.agents.common import (
     check_hidden_sizes,
@@ -61,6 +61,7 @@ def is_image(obs_space: gym.Space) -> bool:
 def policy_and_value(
     obs_space: gym.Space, action_space: gym.Space, hidden_sizes: list[int],
     ortho_init: bool = True, share_torso: bool = True,
+    activation: type[nn.Module] = nn.Tanh,
 ) -> tuple[CategoricalPolicy | DiagGaussianPolicy, ValueHead]:
     """A categorical policy for Discrete actions, a diagonal Gaussian for Box actions, and
     a value network, initialised orthogonally (gains sqrt(2) / 0.01 / 1, see
@@ -81,12 +82,13 @@ def policy_and_value(
         value_torso = torso if share_torso else cnn_torso(channels, side)
     policy: CategoricalPolicy | DiagGaussianPolicy
     if isinstance(action_space, gym.spaces.Discrete):
-        policy = CategoricalPolicy(obs_dim, int(action_space.n), hidden_sizes, torso=torso)
+        policy = CategoricalPolicy(obs_dim, int(action_space.n), hidden_sizes, activation,
+                                   torso=torso)
     else:
         assert isinstance(action_space, gym.spaces.Box) and action_space.shape is not None
         policy = DiagGaussianPolicy(obs_dim, int(action_space.shape[0]), hidden_sizes,
-                                    torso=torso)
-    value = ValueHead(obs_dim, hidden_sizes, torso=value_torso)
+                                    activation, torso=torso)
+    value = ValueHead(obs_dim, hidden_sizes, activation, torso=value_torso)
     if ortho_init:
         orthogonal_init(policy, math.sqrt(2), 0.01)
         # A shared torso was initialised with the policy: only the value's output layer here.
@@ -109,6 +111,7 @@ class RolloutActor:
     PARTS: tuple[str, ...] = ("policy", "value")  # + each algorithm's optimizer(s)
     ACTING_PARTS = ("policy", "obs_norm")  # what checkpoints/best.pt keeps
     SHARE_TORSO = True  # on frames: one CNN for policy and value (``policy_and_value``)
+    ACTIVATION: type[nn.Module] = nn.Tanh  # of the MLPs' hidden layers (SB3's MlpPolicy)
 
     def __init__(
         self, cfg: OnPolicyConfig, obs_space: gym.Space, action_space: gym.Space,
@@ -116,10 +119,15 @@ class RolloutActor:
     ) -> None:
         self.cfg, self.device = cfg, device
         policy, value = policy_and_value(obs_space, action_space, cfg.hidden_sizes,
-                                         cfg.ortho_init, self.SHARE_TORSO)
+                                         cfg.ortho_init, self.SHARE_TORSO,
+                                         self.hidden_activation())
         self.policy, self.value = policy.to(device), value.to(device)
         self.generator = make_generator(seed, device)
         self.obs_norm = obs_normalizer(cfg.normalize_obs, obs_space, device)
+
+    def hidden_activation(self) -> type[nn.Module]:
+        """The MLPs' hidden activation (``ACTIVATION``; PPO's ``algo.activation``)."""
+        return self.ACTIVATION
 
     def normalize(self, obs: Tensor) -> Tensor:
         """``obs`` normalised with the frozen running statistics (as is without them)."""

@@ -192,30 +192,19 @@ def minibatch(batch: RolloutBatch, idx: Tensor) -> RolloutBatch:
                         values=batch.values[idx])
 
 
-def use_activation_(net: nn.Module, activation: type[nn.Module]) -> None:
-    """Replace ``net``'s tanh layers by ``activation``. ``policy_and_value`` builds tanh MLPs;
-    activations hold no parameters and no init depends on them (PyTorch's default init, or
-    the orthogonal one with gain sqrt(2) that SB3 uses for every activation), so this is
-    exactly the network built with ``activation``."""
-    for module in list(net.modules()):
-        for name, child in module.named_children():
-            if isinstance(child, nn.Tanh):
-                setattr(module, name, activation())
-
-
 class PPO(RolloutActor):
     PARTS = ("policy", "value", "optimizer")
+
+    def hidden_activation(self) -> type[nn.Module]:
+        return ACTIVATIONS[self.cfg.activation]  # rl-zoo's activation_fn
     SHARE_TORSO = True  # frames: one Nature CNN for policy and value (SB3's CnnPolicy)
 
     def __init__(
         self, cfg: PPOConfig, obs_space: gym.Space, action_space: gym.Space,
         device: torch.device, seed: int,
     ) -> None:
-        super().__init__(cfg, obs_space, action_space, device, seed)
+        super().__init__(cfg, obs_space, action_space, device, seed)  # sets cfg first
         self.cfg: PPOConfig = cfg
-        if cfg.activation != "tanh":
-            use_activation_(self.policy, ACTIVATIONS[cfg.activation])
-            use_activation_(self.value, ACTIVATIONS[cfg.activation])
         if isinstance(self.policy, DiagGaussianPolicy):
             with torch.no_grad():
                 self.policy.log_std.fill_(cfg.log_std_init)
