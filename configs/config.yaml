@@ -12,7 +12,7 @@ defaults:
 seed: 0                 # seeds torch, numpy, python, the envs, the sampler and the policy noise
 total_steps: 1000000    # environment steps
 device: auto            # auto (cuda if available) | cpu | cuda | cuda:<n>
-threads: auto           # torch intra-op threads: auto (torch's default) or an integer
+threads: auto           # torch intra-op threads: auto (= 1, see runs.lifecycle.torch_threads) or N
 eval:
   every: 5000           # env steps between deterministic evaluations (TD3 paper: 5000)
   episodes: 10          # episodes per evaluation (TD3 paper: 10)

@@ -1,8 +1,8 @@
 """One Hydra job of the trainer, for the command line (``drlzoo.train``'s ``hydra.main``
 app) and for Python (``run``, which ``drlzoo.train(overrides)`` calls): the tuned file of
-the env actually run (``retuned_overrides``), ``resume=``, one torch thread per parallel
-job, then ``runs.lifecycle.train``. ``run`` composes as ``hydra.main`` does for one job and
-turns Hydra's errors into one-line ``ConfigError``s."""
+the env actually run (``retuned_overrides``), ``resume=``, then ``runs.lifecycle.train``.
+``run`` composes as ``hydra.main`` does for one job and turns Hydra's errors into one-line
+``ConfigError``s."""
 
 from __future__ import annotations
 
@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 import hydra
-import torch
 from hydra.core.global_hydra import GlobalHydra
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import HydraException
@@ -74,7 +73,7 @@ def retuned_overrides(
 
 def job(cfg: DictConfig, hydra_cfg: Any, logger: logging.Logger) -> dict[str, Any]:
     """One job, from the command line or from ``run`` (Python): the tuned file of the env actually
-    run, ``resume=``, one torch thread per parallel job, then the run; returns its summary.
+    run, ``resume=``, then the run; returns its summary.
     ``logger``: the one whose file handler writes ``train.log`` (moved with ``resume=``)."""
     hydra_dir = Path(hydra_cfg.runtime.output_dir)
     run_dir, explicit = hydra_dir, None
@@ -91,10 +90,6 @@ def job(cfg: DictConfig, hydra_cfg: Any, logger: logging.Logger) -> dict[str, An
         if run_dir.is_dir() and run_dir.resolve() != hydra_dir.resolve():
             move_log_file(run_dir, logger)
             remove_if_empty(hydra_dir)
-    if hydra_cfg.mode == RunMode.MULTIRUN and cfg.threads == "auto":
-        # Parallel jobs (joblib, Ray, several per SLURM node) would each start one torch
-        # thread per core and fight over them: one each, unless threads= says otherwise.
-        torch.set_num_threads(1)
     return train(cfg, run_dir, explicit)
 
 

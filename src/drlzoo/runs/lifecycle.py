@@ -52,6 +52,19 @@ from drlzoo.runs.tracking import TrackedLogger, Tracking, check_installed
 log = logging.getLogger("drlzoo")
 
 
+def torch_threads(threads: int | str) -> int:
+    """Torch intra-op threads for ``threads=<value>``: the integer given, or 1 for ``auto``.
+
+    Why 1: measured by ``benchmarks/threads.py`` (``results/threads.md``) on 2 cores, a
+    second thread gains at most a few percent for one run at this zoo's network sizes (and
+    loses on small ones such as DQN's 64-64), while two runs at once with two threads each
+    (a 2-job sweep, ``pytest -n 2``, two terminals) run several times slower: OpenMP's
+    waiting threads spin at every barrier, and each run's spinning thread takes the core the
+    other run needs. A user with a large network and idle cores asks for more with
+    ``threads=N``."""
+    return 1 if threads == "auto" else int(threads)
+
+
 def resolve_device(name: str, cpu_only: bool = False, algo: str = "") -> torch.device:
     """The torch device of ``device=<name>``. ``cpu_only``: the loop of ``algo`` runs on
     the CPU only (``LoopBase.cpu_only``): ``auto`` then means the CPU, CUDA is refused."""
@@ -162,8 +175,7 @@ def train(cfg: DictConfig, run_dir: Path, explicit: set[str] | None = None) -> d
         container = OmegaConf.to_container(cfg, resolve=True)  # type: ignore[assignment]
     check_installed(tc.log)  # log.wandb / log.mlflow without the package: refused here
     check_writable(run_dir)
-    if tc.threads != "auto":
-        torch.set_num_threads(int(tc.threads))
+    torch.set_num_threads(torch_threads(tc.threads))
     device = resolve_device(tc.device, spec_of(tc.algo.name).loop.cpu_only, tc.algo.name)
     # Before the run dir is written: a cluster that cannot be joined is a refusal (LoopBase).
     with spec_of(tc.algo.name).loop.connect(tc):
