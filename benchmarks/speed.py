@@ -191,6 +191,23 @@ _SBX_PPO = ("from sbx import PPO\n" + _CHEETAH +
             "    policy_kwargs=dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=0.0,\n"
             "        ortho_init=True), seed=seed)\n")
 
+# PPO on CartPole-v1 with 8 envs: SB3 rl-zoo's CartPole setting (hyperparams/ppo.yml) with
+# its linear schedules held constant, so both sides do the same work per update.
+_PPO_CARTPOLE_KW = ("learning_rate=1e-3, n_steps=32, batch_size=256, n_epochs=20, gamma=0.98,\n"
+                    "    gae_lambda=0.8, clip_range=0.2, clip_range_vf=None, "
+                    "normalize_advantage=True,\n"
+                    "    ent_coef=0.0, vf_coef=0.5, max_grad_norm=0.5, target_kl=None")
+
+
+def _ppo_cartpole(package: str, device: str) -> str:
+    return (f"from {package} import PPO\n"
+            "from stable_baselines3.common.env_util import make_vec_env\n"
+            'env = make_vec_env("CartPole-v1", n_envs=8, seed=seed)\n'
+            f"model = PPO(\"MlpPolicy\", env, {_PPO_CARTPOLE_KW},\n"
+            "    policy_kwargs=dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), "
+            f"ortho_init=True), seed=seed{device})\n")
+
+
 # TRPO on HalfCheetah-v5: sb3-contrib's TRPO defaults.
 _SB3_TRPO = ("from sb3_contrib import TRPO\n" + _CHEETAH +
              "model = TRPO(\"MlpPolicy\", env, learning_rate=1e-3, n_steps=2048, "
@@ -293,6 +310,26 @@ SPECS: dict[str, Spec] = {s.key: s for s in [
                  "64, Adam 3e-4 (eps 1e-5), clip 0.2, GAE 0.95, gamma 0.99, advantages "
                  "normalised per minibatch, gradient-norm clip 0.5, separate 64-64 tanh "
                  "policy and value MLPs, orthogonal init, state-independent log-std from 0",
+    ),
+    Spec(
+        key="ppo_cartpole", task="CartPole-v1", algo="ppo", env="CartPole", steps=102400,
+        granule=256,
+        drlzoo=("algo.num_envs=8", "algo.n_steps=32", "algo.batch_size=256",
+                "algo.n_epochs=20", "algo.lr=0.001", "algo.lr_schedule=constant",
+                "algo.gamma=0.98", "algo.gae_lambda=0.8", "algo.clip_range=0.2",
+                "algo.clip_range_schedule=constant", "algo.clip_range_vf=null",
+                "algo.ent_coef=0.0", "algo.vf_coef=0.5", "algo.max_grad_norm=0.5",
+                "algo.target_kl=null", "algo.normalize_advantage=true",
+                "algo.hidden_sizes=[64,64]", "algo.activation=tanh", "algo.ortho_init=true",
+                "algo.normalize_obs=false", "algo.normalize_reward=false",
+                "algo.vector=sync"),
+        peers={"sb3": _ppo_cartpole("stable_baselines3", ', device="cpu"'),
+               "sbx": _ppo_cartpole("sbx", "")},
+        settings="SB3 rl-zoo's CartPole PPO with constant schedules: 8 envs x 32 steps per "
+                 "rollout (Gymnasium's SyncVectorEnv for drlzoo, SB3's DummyVecEnv), 20 "
+                 "epochs of one 256 minibatch, Adam 1e-3, clip 0.2, GAE 0.8, gamma 0.98, "
+                 "normalised advantages, gradient-norm clip 0.5, separate 64-64 tanh MLPs, "
+                 "orthogonal init",
     ),
     Spec(
         key="trpo", task="HalfCheetah-v5", algo="trpo", env="HalfCheetah", steps=32768,

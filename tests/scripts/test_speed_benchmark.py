@@ -72,10 +72,14 @@ def test_every_spec_names_each_side_it_claims(key: str) -> None:
 
 
 def test_the_issue_s_algorithms_are_all_there() -> None:
-    with_sb3 = {k for k, s in speed.SPECS.items() if "sb3" in s.sides}
-    with_sbx = {k for k, s in speed.SPECS.items() if "sbx" in s.sides}
+    with_sb3 = {s.algo for s in speed.SPECS.values() if "sb3" in s.sides}
+    with_sbx = {s.algo for s in speed.SPECS.values() if "sbx" in s.sides}
     assert with_sb3 == {"dqn", "ddpg", "td3", "sac", "a2c", "ppo", "trpo"}
     assert with_sbx == {"dqn", "ddpg", "td3", "sac", "ppo"}
+    # Issue 17's PPO speed goal names both tasks: CartPole with 8 envs, and HalfCheetah.
+    assert {(s.task, s.algo) for s in speed.SPECS.values() if s.algo == "ppo"} == {
+        ("CartPole-v1", "ppo"), ("HalfCheetah-v5", "ppo")}
+    assert "algo.num_envs=8" in speed.SPECS["ppo_cartpole"].drlzoo
     assert "sb3_contrib import TRPO" in speed.SPECS["trpo"].peers["sb3"]
 
 
