@@ -191,6 +191,16 @@ _SBX_PPO = ("from sbx import PPO\n" + _CHEETAH +
             "    policy_kwargs=dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=0.0,\n"
             "        ortho_init=True), seed=seed)\n")
 
+# drlzoo's side of both PPO specs: what SB3's PPO does on every task (constant schedules,
+# clip 0.2, no value clipping or entropy bonus, separate 64-64 tanh MLPs, orthogonal init,
+# no normalisation); each spec adds its rollout, epochs, lr, gamma and GAE.
+_PPO_DRLZOO = ("algo.lr_schedule=constant", "algo.clip_range=0.2",
+               "algo.clip_range_schedule=constant", "algo.clip_range_vf=null",
+               "algo.ent_coef=0.0", "algo.vf_coef=0.5", "algo.max_grad_norm=0.5",
+               "algo.target_kl=null", "algo.normalize_advantage=true",
+               "algo.hidden_sizes=[64,64]", "algo.activation=tanh", "algo.ortho_init=true",
+               "algo.normalize_obs=false", "algo.normalize_reward=false", "algo.vector=sync")
+
 # PPO on CartPole-v1 with 8 envs: SB3 rl-zoo's CartPole setting (hyperparams/ppo.yml) with
 # its linear schedules held constant, so both sides do the same work per update.
 _PPO_CARTPOLE_KW = ("learning_rate=1e-3, n_steps=32, batch_size=256, n_epochs=20, gamma=0.98,\n"
@@ -297,14 +307,8 @@ SPECS: dict[str, Spec] = {s.key: s for s in [
         key="ppo", task="HalfCheetah-v5", algo="ppo", env="HalfCheetah", steps=24576,
         granule=2048,
         drlzoo=("algo.num_envs=1", "algo.n_steps=2048", "algo.batch_size=64",
-                "algo.n_epochs=10", "algo.lr=0.0003", "algo.lr_schedule=constant",
-                "algo.gamma=0.99", "algo.gae_lambda=0.95", "algo.clip_range=0.2",
-                "algo.clip_range_schedule=constant", "algo.clip_range_vf=null",
-                "algo.ent_coef=0.0", "algo.vf_coef=0.5", "algo.max_grad_norm=0.5",
-                "algo.target_kl=null", "algo.normalize_advantage=true",
-                "algo.hidden_sizes=[64,64]", "algo.activation=tanh", "algo.log_std_init=0.0",
-                "algo.ortho_init=true", "algo.normalize_obs=false",
-                "algo.normalize_reward=false", "algo.vector=sync"),
+                "algo.n_epochs=10", "algo.lr=0.0003", "algo.gamma=0.99", "algo.gae_lambda=0.95",
+                "algo.log_std_init=0.0", *_PPO_DRLZOO),
         peers={"sb3": _SB3_PPO, "sbx": _SBX_PPO},
         settings="SB3's PPO defaults: 1 env, 2048 steps per rollout, 10 epochs of minibatch "
                  "64, Adam 3e-4 (eps 1e-5), clip 0.2, GAE 0.95, gamma 0.99, advantages "
@@ -315,14 +319,8 @@ SPECS: dict[str, Spec] = {s.key: s for s in [
         key="ppo_cartpole", task="CartPole-v1", algo="ppo", env="CartPole", steps=102400,
         granule=256,
         drlzoo=("algo.num_envs=8", "algo.n_steps=32", "algo.batch_size=256",
-                "algo.n_epochs=20", "algo.lr=0.001", "algo.lr_schedule=constant",
-                "algo.gamma=0.98", "algo.gae_lambda=0.8", "algo.clip_range=0.2",
-                "algo.clip_range_schedule=constant", "algo.clip_range_vf=null",
-                "algo.ent_coef=0.0", "algo.vf_coef=0.5", "algo.max_grad_norm=0.5",
-                "algo.target_kl=null", "algo.normalize_advantage=true",
-                "algo.hidden_sizes=[64,64]", "algo.activation=tanh", "algo.ortho_init=true",
-                "algo.normalize_obs=false", "algo.normalize_reward=false",
-                "algo.vector=sync"),
+                "algo.n_epochs=20", "algo.lr=0.001", "algo.gamma=0.98", "algo.gae_lambda=0.8",
+                *_PPO_DRLZOO),
         peers={"sb3": _ppo_cartpole("stable_baselines3", ', device="cpu"'),
                "sbx": _ppo_cartpole("sbx", "")},
         settings="SB3 rl-zoo's CartPole PPO with constant schedules: 8 envs x 32 steps per "

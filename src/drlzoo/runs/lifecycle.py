@@ -56,12 +56,11 @@ def torch_threads(threads: int | str) -> int:
     """Torch intra-op threads for ``threads=<value>``: the integer given, or 1 for ``auto``.
 
     Why 1: measured by ``benchmarks/threads.py`` (``results/threads.md``) on 2 cores, a
-    second thread gains at most a few percent for one run at this zoo's network sizes (and
-    loses on small ones such as DQN's 64-64), while two runs at once with two threads each
-    (a 2-job sweep, ``pytest -n 2``, two terminals) run several times slower: OpenMP's
-    waiting threads spin at every barrier, and each run's spinning thread takes the core the
-    other run needs. A user with a large network and idle cores asks for more with
-    ``threads=N``."""
+    second thread gains 8-11% for one run (TD3 at 256-256, DQN at 64-64), while two runs at
+    once with two threads each (a 2-job sweep, ``pytest -n 2``, two terminals) run 5-12x
+    slower: OpenMP's waiting threads spin at every barrier, and each run's spinning thread
+    takes the core the other run needs. A user with a large network and idle cores asks for
+    more with ``threads=N``."""
     return 1 if threads == "auto" else int(threads)
 
 
