@@ -56,7 +56,7 @@ def torch_threads(threads: int | str) -> int:
     """Torch intra-op threads for ``threads=<value>``: the integer given, or 1 for ``auto``.
 
     Why 1: measured by ``benchmarks/threads.py`` (``results/threads.md``) on 2 cores, a
-    second thread gains 8-11% for one run (TD3 at 256-256, DQN at 64-64), while two runs at
+    second thread gains 9-11% for one run (TD3 at 256-256, DQN at 64-64), while two runs at
     once with two threads each (a 2-job sweep, ``pytest -n 2``, two terminals) run 5-12x
     slower: OpenMP's waiting threads spin at every barrier, and each run's spinning thread
     takes the core the other run needs. A user with a large network and idle cores asks for
