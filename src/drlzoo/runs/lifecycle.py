@@ -188,8 +188,8 @@ def _start(cfg: DictConfig, tc: TrainConfig, container: dict[str, Any],
     files and run it."""
     ckpt_path = checkpoint_path(run_dir)
     env, eval_env, agent, storage = build(tc, device)
-    # W&B and MLflow, if enabled: the last check (a tracker that cannot start is refused),
-    # and before the TensorBoard writer, whose log dir W&B watches.
+    # W&B and MLflow, if enabled: the last check (a tracker that cannot start is refused)
+    # before the run writes anything.
     tracking = Tracking.start(tc, container, run_dir, resumed=state is not None)
     try:
         start_step = 0

@@ -1,9 +1,9 @@
 """Experiment tracking: mirror a run to Weights & Biases (``log.wandb=true``) and/or MLflow
 (``log.mlflow=true``), the ``[tracking]`` extra.
 
-- **W&B** gets the resolved config and, through its TensorBoard sync, every scalar the run
-  writes to its event files (the tags of docs/architecture.md, "Contracts"; the event files
-  themselves are not uploaded), then ``summary.json``'s values as the run summary and the
+- **W&B** gets the resolved config and every scalar the run writes to its event files (the
+  tags of docs/architecture.md, "Contracts"), logged with its env step as ``global_step``,
+  the x-axis of every chart; then ``summary.json``'s values as the run summary and the
   exit status (0 completed, else 1; an interrupted run is marked preempting, to be
   resumed). Its files go to ``<run dir>/wandb/``.
 - **MLflow** gets the flattened config as params, every scalar as a metric at its env step
@@ -100,7 +100,6 @@ class _Tracker(Protocol):
     """One backend's run."""
 
     name: str
-    wants_scalars: bool  # False: it reads the TensorBoard event files itself
 
     def scalars(self, values: dict[str, float], step: int) -> None: ...
 
@@ -108,49 +107,46 @@ class _Tracker(Protocol):
 
 
 class _WandbRun:
-    """A W&B run that mirrors the run's TensorBoard event files (scalars at their env step)."""
+    """A W&B run that gets each scalar as the run logs it, at its env step (``global_step``).
 
-    name, wants_scalars = "W&B", False
+    The scalars are handed over directly rather than through W&B's TensorBoard sync: the
+    sync tails every event file in the log dir, and a resume started within a second of
+    the previous session's file (W&B compares whole seconds) synced that file's old points
+    into the resumed run again."""
+
+    name = "W&B"
 
     def __init__(self, cfg: LogConfig, config: dict[str, Any], run_dir: Path, name: str,
                  run_id: str, sweep: Path | None) -> None:
-        self.wandb = importlib.import_module("wandb")
-        # W&B reads the event files' scalars into its charts; the files themselves are not
-        # uploaded (save=False): they stay in the run dir, where TensorBoard reads them.
-        # Patched before the TensorBoard writer exists, which is when W&B learns the log dir.
-        self.wandb.tensorboard.patch(save=False, root_logdir=str(run_dir))
-        try:
-            self.run = self.wandb.init(
-                project=cfg.wandb_project, entity=cfg.wandb_entity,
-                group=cfg.wandb_group or (sweep.name if sweep is not None else None),
-                tags=list(cfg.wandb_tags) or None, name=name, id=run_id, resume="allow",
-                dir=str(run_dir), config=config, sync_tensorboard=True,
-                # Every drlzoo run is its own W&B run, also from Python (drlzoo.train(...))
-                # while a W&B run of the caller's is active.
-                reinit="finish_previous",
-            )
-        except BaseException:
-            self.wandb.tensorboard.unpatch()
-            raise
+        wandb = importlib.import_module("wandb")
+        self.run = wandb.init(
+            project=cfg.wandb_project, entity=cfg.wandb_entity,
+            group=cfg.wandb_group or (sweep.name if sweep is not None else None),
+            tags=list(cfg.wandb_tags) or None, name=name, id=run_id, resume="allow",
+            dir=str(run_dir), config=config,
+            # Every drlzoo run is its own W&B run, also from Python (drlzoo.train(...))
+            # while a W&B run of the caller's is active.
+            reinit="finish_previous",
+        )
+        # Charts over env steps, as in TensorBoard, not over W&B's own call counter.
+        self.run.define_metric("global_step")
+        self.run.define_metric("*", step_metric="global_step")
 
     def scalars(self, values: dict[str, float], step: int) -> None:
-        """Never called (``wants_scalars``): W&B reads the TensorBoard event files."""
+        self.run.log({**{tag: float(v) for tag, v in values.items()}, "global_step": step})
 
     def finish(self, summary: dict[str, Any] | None, status: str, run_dir: Path) -> None:
-        try:
-            if summary is not None:
-                self.run.summary.update({k: v for k, v in summary.items() if v is not None})
-            if status == "interrupted":
-                self.run.mark_preempting()  # W&B's state of a run stopped to be resumed
-            self.run.finish(exit_code=0 if status == "completed" else 1)
-        finally:
-            self.wandb.tensorboard.unpatch()
+        if summary is not None:
+            self.run.summary.update({k: v for k, v in summary.items() if v is not None})
+        if status == "interrupted":
+            self.run.mark_preempting()  # W&B's state of a run stopped to be resumed
+        self.run.finish(exit_code=0 if status == "completed" else 1)
 
 
 class _MlflowRun:
     """An MLflow run: params at the start, metrics in batches, artifacts at the end."""
 
-    name, wants_scalars = "MLflow", True
+    name = "MLflow"
     BATCH = 1000  # MLflow's limit of metrics per log_batch call
     FLUSH_S = 10.0  # send pending metrics at least this often
 
@@ -235,12 +231,12 @@ class _MlflowRun:
 
 class Tracking:
     """The trackers a run's config enables (none, W&B, MLflow or both): ``start`` them
-    before the TensorBoard writer exists, hand them each scalar (``scalars``, through
-    ``TrackedLogger``), and ``finish`` them once however the run ends."""
+    with the run, hand them each scalar (``scalars``, through ``TrackedLogger``), and
+    ``finish`` them once however the run ends."""
 
     def __init__(self, trackers: list[_Tracker], run_dir: Path) -> None:
         self.trackers, self.run_dir = trackers, run_dir
-        self.listening = [t for t in trackers if t.wants_scalars]  # TrackedLogger asks
+        self.listening = list(trackers)  # those still taking scalars
         self.finished = False
 
     @classmethod
