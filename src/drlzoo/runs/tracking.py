@@ -109,10 +109,10 @@ class _Tracker(Protocol):
 class _WandbRun:
     """A W&B run that gets each scalar as the run logs it, at its env step (``global_step``).
 
-    The scalars are handed over directly rather than through W&B's TensorBoard sync: the
-    sync tails every event file in the log dir, and a resume started within a second of
-    the previous session's file (W&B compares whole seconds) synced that file's old points
-    into the resumed run again."""
+    The scalars are handed over directly rather than through W&B's TensorBoard sync, which
+    picks the event files to read from the log dir itself: once (in CI), a resume started
+    right after the previous session read that session's file too, and logged its points
+    (steps 100 and 200) into the resumed run again. Handed over, each point is logged once."""
 
     name = "W&B"
 
