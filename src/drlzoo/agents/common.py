@@ -26,6 +26,7 @@ from drlzoo.config import (
 )
 from drlzoo.errors import ConfigError
 from drlzoo.nets.normalize import ObsNormalizer
+from drlzoo.ops.optim import FlatAdam
 
 
 @dataclass
@@ -88,9 +89,10 @@ def box_dims(obs_space: gym.Space, action_space: gym.Space) -> tuple[int, int]:
 
 def adam(
     params: Iterable[Tensor], lr: float, weight_decay: float = 0.0, eps: float = 1e-8
-) -> torch.optim.Adam:
-    """Adam with the fused kernel: one call updates every tensor (measurably faster on CPU)."""
-    return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, eps=eps, fused=True)
+) -> FlatAdam:
+    """Adam over the parameters flattened into one buffer: torch's fused kernel, called once
+    on one tensor (``ops/optim.py``; bitwise ``torch.optim.Adam(fused=True)``'s step)."""
+    return FlatAdam(params, lr=lr, weight_decay=weight_decay, eps=eps)
 
 
 @contextlib.contextmanager
@@ -108,7 +110,7 @@ def frozen(module: nn.Module) -> Iterator[None]:
             p.requires_grad_(True)
 
 
-def optimize(optimizer: torch.optim.Optimizer, loss: Tensor) -> None:
+def optimize(optimizer: FlatAdam, loss: Tensor) -> None:
     """One gradient step on ``loss``: clear old gradients, backpropagate, step."""
     optimizer.zero_grad(set_to_none=True)
     loss.backward()

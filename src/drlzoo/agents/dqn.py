@@ -51,6 +51,7 @@ from drlzoo.buffers import Batch
 from drlzoo.config import require_positive, require_probability
 from drlzoo.errors import ConfigError
 from drlzoo.nets import DiscreteQNetwork, mlp_torso
+from drlzoo.ops.optim import FlatAdam
 from drlzoo.ops.targets import hard_update_, make_target, soft_update_
 
 LR_SCHEDULES = ("constant", "linear")
@@ -95,7 +96,7 @@ def linear_epsilon(progress: float, fraction: float, start: float, end: float) -
     return start + (end - start) * min(progress / fraction, 1.0)
 
 
-def follow_progress(cfg: DQNConfig, optimizer: torch.optim.Optimizer, progress: float) -> float:
+def follow_progress(cfg: DQNConfig, optimizer: FlatAdam, progress: float) -> float:
     """Sets the scheduled learning rate for ``progress`` and returns the scheduled epsilon."""
     if cfg.lr_schedule == "linear":  # a constant lr stays as Adam was built with it
         for group in optimizer.param_groups:
@@ -162,7 +163,7 @@ class QLearner:
         cfg = self.cfg
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
-        grad_norm: Tensor = nn.utils.clip_grad_norm_(self.q.parameters(), cfg.max_grad_norm)
+        grad_norm = self.optimizer.clip_grad_norm_(cfg.max_grad_norm)
         self.optimizer.step()
         self.updates += 1
         if self.updates % cfg.target_update_interval == 0:

@@ -27,6 +27,7 @@ from torch import Tensor
 from drlzoo.agents.common import gaussian_exploration, optimize, ou_exploration
 from drlzoo.buffers import Batch, ReplayBuffer
 from drlzoo.nets.dynamics import DynamicsEnsemble
+from drlzoo.ops.optim import FlatAdam
 
 
 class Transitions(NamedTuple):
@@ -39,7 +40,7 @@ class Transitions(NamedTuple):
     terminated: Tensor  # float 0/1
 
 
-def fit_model(model: DynamicsEnsemble, optimizer: torch.optim.Optimizer, batch: Batch) -> Tensor:
+def fit_model(model: DynamicsEnsemble, optimizer: FlatAdam, batch: Batch) -> Tensor:
     """One gradient step of the model on a batch of *real* transitions (its statistics
     first take the batch in); returns the members' mean loss, detached. Unweighted: a
     prioritized batch's importance weights correct the Q-learning loss, not the model's."""

@@ -35,7 +35,7 @@ from typing import Any
 import gymnasium as gym
 import torch
 from omegaconf import MISSING
-from torch import Tensor, nn
+from torch import Tensor
 
 from drlzoo.agents.common import (
     ActionNoise,
@@ -202,7 +202,7 @@ class NAF:
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         if self.cfg.max_grad_norm > 0:
-            norm = nn.utils.clip_grad_norm_(self.q.parameters(), self.cfg.max_grad_norm)
+            norm = self.optimizer.clip_grad_norm_(self.cfg.max_grad_norm)
             metrics["grad_norm"] = norm.detach()  # before clipping
         self.optimizer.step()
         soft_update_(self.q_target, self.q, self.cfg.tau)

@@ -264,7 +264,7 @@ class PPO(RolloutActor):
                 self.optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 # One norm over policy and value together; the norm before clipping is kept.
-                grad_norms.append(nn.utils.clip_grad_norm_(self.params, cfg.max_grad_norm))
+                grad_norms.append(self.optimizer.clip_grad_norm_(cfg.max_grad_norm))
                 self.optimizer.step()
             if stop:
                 break

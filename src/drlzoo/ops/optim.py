@@ -1,4 +1,4 @@
-"""Parameters in one flat buffer, and RMSprop with gradient-norm clipping over it.
+"""Parameters in one flat buffer, and RMSprop and Adam with gradient-norm clipping over it.
 
 A2C's update (Mnih et al. 2016) is one small step: ~10k parameters in a dozen tensors. At
 that size the per-call machinery of ``torch.optim`` (profiler and hook wrappers, dynamo
@@ -6,6 +6,11 @@ guards, grouping tensors by device and dtype) and ``clip_grad_norm_`` (one norm 
 then a norm of the norms) costs several times the arithmetic. With every parameter and
 every gradient a *view* into one contiguous tensor, clipping and the RMSprop step are about
 ten tensor operations, each on one tensor.
+
+Adam is the same story for every replay agent (DQN's family, DDPG, TD3, SAC, NAF, DRQN)
+and PPO: ``FlatAdam`` calls torch's fused Adam kernel directly, with its tensor lists built once,
+where ``torch.optim.Adam(fused=True)`` spends ~0.4 ms per step in Python before it gets
+there; zeroing the gradients is one kernel on the flat buffer.
 
 The same layout is what A3C's Hogwild workers need: the shared parameters and the shared
 RMSprop statistics (the paper's "shared RMSProp", Sec. 4 and Supplementary 7) are then one
@@ -26,7 +31,7 @@ import torch
 from torch import Tensor, nn
 
 
-def flatten_parameters(params: Iterable[nn.Parameter]) -> tuple[Tensor, Tensor]:
+def flatten_parameters(params: Iterable[Tensor]) -> tuple[Tensor, Tensor]:
     """Move the parameters' values into one flat tensor and give each parameter a gradient
     that is a view into a second one; returns ``(flat_params, flat_grads)``.
 
@@ -182,3 +187,157 @@ class ClippedRMSprop:
             )
         self.square_avg.copy_(square_avg)
         self.step_count.fill_(int(state["steps"]))
+
+
+class FlatAdam:
+    """Adam (Kingma & Ba 2015, Algorithm 1) over parameters flattened by
+    ``flatten_parameters``, with optional clipping of the global gradient norm:
+
+        g     <- g * min(1, max_norm / (||g||_2 + 1e-6))          (``clip_grad_norm_``)
+        g     <- g + weight_decay * theta                          (L2, as torch's Adam)
+        m     <- beta1 * m + (1 - beta1) * g
+        v     <- beta2 * v + (1 - beta2) * g^2
+        theta <- theta - lr * (m / (1 - beta1^t)) / (sqrt(v / (1 - beta2^t)) + eps)
+
+    A drop-in for ``torch.optim.Adam(params, lr, betas, eps, weight_decay, fused=True)``
+    in what the agents use (``zero_grad``, ``step``, ``param_groups[0]["lr"]`` for
+    schedules, ``state_dict``/``load_state_dict``). The step is the same fused kernel, called
+    directly with lists prepared once, so it is bitwise the step torch's Adam takes, and
+    ``clip_grad_norm_`` is bitwise ``torch.nn.utils.clip_grad_norm_`` (both tested): a run
+    repeats the run it would have been with ``torch.optim``. ``state_dict`` has torch's
+    layout, so checkpoints load either way.
+
+    One difference: torch's Adam skips a parameter whose gradient is ``None``; here every
+    parameter is stepped every time (with a zero gradient if no loss reached it), which is
+    the same for the agents' losses, as each reaches every parameter of its optimizer.
+
+    A gradient replaced after construction (``module.zero_grad(set_to_none=True)``, as
+    the tests' gradient probes do, then a new backward) is copied back into the flat
+    buffer at the next ``step``; a parameter whose ``.data`` was replaced (``module.to``
+    after construction) is an error.
+    """
+
+    def __init__(self, params: Iterable[Tensor], lr: float,
+                 betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-8,
+                 weight_decay: float = 0.0) -> None:
+        if lr < 0 or eps < 0 or weight_decay < 0 or not all(0 <= b < 1 for b in betas):
+            raise ValueError(f"FlatAdam: need lr, eps, weight_decay >= 0 and betas in [0, 1); "
+                             f"got lr={lr}, betas={betas}, eps={eps}, "
+                             f"weight_decay={weight_decay}")
+        self.params = list(params)
+        self.flat, self.grads = flatten_parameters(self.params)
+        self.exp_avg = torch.zeros_like(self.flat)
+        self.exp_avg_sq = torch.zeros_like(self.flat)
+        # torch's fused Adam counts steps in a float32 tensor on the parameters' device.
+        self.step_count = torch.zeros((), dtype=torch.float32, device=self.flat.device)
+        self.param_groups: list[dict[str, Any]] = [{
+            "lr": lr, "betas": tuple(betas), "eps": eps, "weight_decay": weight_decay,
+            "amsgrad": False, "maximize": False, "foreach": None, "capturable": False,
+            "differentiable": False, "fused": True, "decoupled_weight_decay": False,
+        }]
+        self._ptrs = [p.data_ptr() for p in self.params]
+        self._views: list[Tensor] = [p.grad for p in self.params]  # type: ignore[misc]
+        self._offsets = [0]
+        for p in self.params:
+            self._offsets.append(self._offsets[-1] + p.numel())
+        self._exp_avgs, self._exp_avg_sqs = self._split(self.exp_avg), self._split(self.exp_avg_sq)
+        self._steps = [self.step_count] * len(self.params)  # one count: all step together
+
+    def zero_grad(self, set_to_none: bool = True) -> None:
+        """Zero the flat gradient (``set_to_none`` is accepted for torch's signature; the
+        gradients stay views, they are never set to ``None``)."""
+        self._restore_grads()
+        self.grads.zero_()
+
+    def _restore_grads(self) -> None:
+        for p, view in zip(self.params, self._views, strict=True):
+            if p.grad is not view:
+                if p.grad is None:
+                    view.zero_()
+                else:
+                    view.copy_(p.grad)
+                p.grad = view
+
+    def clip_grad_norm_(self, max_norm: float) -> Tensor:
+        """Scale the gradient to a global norm of at most ``max_norm``; returns the norm
+        before clipping. ``torch.nn.utils.clip_grad_norm_``'s arithmetic (the norm of the
+        per-tensor norms, then one scale), so bitwise its result: a run is the same run
+        as with torch's optimizer, only faster."""
+        self._restore_grads()
+        with torch.no_grad():
+            norm = torch.linalg.vector_norm(torch.stack(torch._foreach_norm(self._views)))
+            self.grads.mul_(torch.clamp(max_norm / (norm + 1e-6), max=1.0))
+        return norm
+
+    def step(self) -> None:
+        """One Adam step of every parameter with its (possibly clipped) gradient."""
+        if any(p.data_ptr() != ptr for p, ptr in zip(self.params, self._ptrs, strict=True)):
+            raise RuntimeError(
+                "FlatAdam: a parameter no longer lives in the flat buffer (was the module "
+                "moved with .to() after the optimizer was built?)")
+        self._restore_grads()
+        group = self.param_groups[0]
+        beta1, beta2 = group["betas"]
+        with torch.no_grad():
+            self.step_count.add_(1)
+            # Per-tensor views, not the flat tensors: the kernel treats each tensor's last
+            # few elements (past a multiple of the vector width) in scalar code, which rounds
+            # differently; on the views every element gets torch's exact arithmetic.
+            torch._fused_adam_(
+                self.params, self._views, self._exp_avgs, self._exp_avg_sqs, [],
+                self._steps, lr=group["lr"], beta1=beta1, beta2=beta2,
+                weight_decay=group["weight_decay"], eps=group["eps"], amsgrad=False,
+                maximize=False, grad_scale=None, found_inf=None)
+
+    def _split(self, flat: Tensor) -> list[Tensor]:
+        return [flat[a:b].view_as(p) for p, a, b in
+                zip(self.params, self._offsets[:-1], self._offsets[1:], strict=True)]
+
+    def state_dict(self) -> dict[str, Any]:
+        """torch.optim.Adam's layout: per-parameter ``step``, ``exp_avg``, ``exp_avg_sq``
+        (copies), none before the first step, and the hyperparameters."""
+        state: dict[int, dict[str, Tensor]] = {}
+        if float(self.step_count) > 0:
+            state = {i: {"step": self.step_count.clone(), "exp_avg": m.clone(),
+                         "exp_avg_sq": v.clone()}
+                     for i, (m, v) in enumerate(zip(self._split(self.exp_avg),
+                                                    self._split(self.exp_avg_sq),
+                                                    strict=True))}
+        return {"state": state,
+                "param_groups": [{**self.param_groups[0],
+                                  "params": list(range(len(self.params)))}]}
+
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        """Load a ``state_dict`` of this class or of ``torch.optim.Adam`` over the same
+        parameters, in the same order."""
+        groups, state = state_dict["param_groups"], state_dict["state"]
+        n = sum(len(g["params"]) for g in groups)
+        if len(groups) != 1 or n != len(self.params):
+            raise ValueError(f"FlatAdam: the saved optimizer has {len(groups)} parameter "
+                             f"group(s) over {n} tensors, this one 1 over {len(self.params)}")
+        index = groups[0]["params"]
+        saved = [state.get(k) for k in index]
+        if any(s is None for s in saved) and any(s is not None for s in saved):
+            raise ValueError("FlatAdam: the saved optimizer has state for only some "
+                             "parameters; every parameter is stepped together here")
+        steps = {float(s["step"]) for s in saved if s is not None}
+        if len(steps) > 1:
+            raise ValueError(f"FlatAdam: the saved parameters were stepped different numbers "
+                             f"of times ({sorted(steps)}); every parameter is stepped together")
+        with torch.no_grad():
+            for s, m, v, p in zip(saved, self._split(self.exp_avg),
+                                  self._split(self.exp_avg_sq), self.params, strict=True):
+                if s is None:
+                    m.zero_()
+                    v.zero_()
+                    continue
+                if s["exp_avg"].shape != p.shape:
+                    raise ValueError(f"FlatAdam: saved state of shape "
+                                     f"{tuple(s['exp_avg'].shape)} for a parameter of shape "
+                                     f"{tuple(p.shape)} (a different network?)")
+                m.copy_(s["exp_avg"])
+                v.copy_(s["exp_avg_sq"])
+            self.step_count.fill_(steps.pop() if steps else 0.0)
+        self.param_groups[0].update(
+            {k: v for k, v in groups[0].items() if k != "params"})
+        self.param_groups[0]["betas"] = tuple(self.param_groups[0]["betas"])

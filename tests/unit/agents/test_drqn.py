@@ -9,6 +9,7 @@ import pytest
 import torch
 from torch import Tensor
 
+from drlzoo.agents.common import adam
 from drlzoo.agents.drqn import DRQN, window_targets
 from drlzoo.buffers.sequence import SequenceBatch
 from tests.conftest import train_config
@@ -78,7 +79,7 @@ def test_the_loss_against_a_hand_computed_3_step_window(double: bool) -> None:
     online = torch.tensor([[[1.0, 2.0], [3.0, 0.0], [0.0, 5.0], [2.0, 1.0]]])
     target = torch.tensor([[[9.0, 9.0], [1.0, 4.0], [6.0, 2.0], [3.0, 8.0]]])
     a.q, a.q_target = FixedQ(online), FixedQ(target)  # type: ignore[assignment]
-    a.optimizer = torch.optim.SGD(a.q.parameters(), lr=0.0)
+    a.optimizer = adam(a.q.parameters(), lr=0.0)  # frozen: lr 0
     batch = window(1, 3, action=torch.tensor([[1, 0, 1]]), reward=torch.tensor([[1.0, 2.0, 3.0]]),
                    terminated=torch.tensor([[0.0, 0.0, 1.0]]))
     metrics = a.update(batch)
@@ -94,7 +95,7 @@ def test_the_loss_against_a_hand_computed_3_step_window(double: bool) -> None:
 def test_masked_steps_carry_no_loss_even_when_not_finite() -> None:
     a = agent()
     base = window(mask=torch.tensor([[1.0, 1.0, 0.0]] * 4))
-    a.optimizer = torch.optim.SGD(a.q.parameters(), lr=0.0)
+    a.optimizer = adam(a.q.parameters(), lr=0.0)  # frozen: lr 0
     loss = float(a.update(base)["critic"])
     poisoned = window(mask=base.mask, reward=base.reward.clone())
     poisoned.reward[:, 2] = float("nan")  # a masked step's reward is never read
@@ -102,7 +103,7 @@ def test_masked_steps_carry_no_loss_even_when_not_finite() -> None:
 
 
 def grads(a: DRQN, batch: SequenceBatch) -> list[Tensor]:
-    a.optimizer = torch.optim.SGD(a.q.parameters(), lr=0.0)
+    a.optimizer = adam(a.q.parameters(), lr=0.0)  # frozen: lr 0
     a.update(batch)
     return [p.grad.clone() for p in a.q.parameters() if p.grad is not None]
 

@@ -1,4 +1,5 @@
-"""optim.ClippedRMSprop against torch's clip_grad_norm_ + RMSprop; flat-buffer views."""
+"""optim.ClippedRMSprop and optim.FlatAdam against torch's clip_grad_norm_, RMSprop and Adam;
+flat-buffer views."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import pytest
 import torch
 from torch import nn
 
-from drlzoo.ops.optim import ClippedRMSprop, flatten_parameters
+from drlzoo.ops.optim import ClippedRMSprop, FlatAdam, flatten_parameters
 
 
 def nets(seed: int = 0) -> tuple[nn.Module, nn.Module]:
@@ -146,3 +147,108 @@ def test_shared_memory_keeps_the_views_and_a_copy_steps_the_shared_parameters() 
     assert torch.equal(worker.local, opt.flat)
     with pytest.raises(ValueError, match="the shared parameters hold"):
         ClippedRMSprop(list(value.parameters()), lr=1e-3).use_shared(shared)
+
+
+# -- FlatAdam ----------------------------------------------------------------------------------
+def adam_pair(weight_decay: float = 0.0) -> tuple[nn.Module, torch.optim.Adam, nn.Module,
+                                                  FlatAdam]:
+    """The same network twice: one under torch's fused Adam, one under FlatAdam. Widths
+    that are no multiple of the kernels' vector width (8 or 16 floats), so each tensor's
+    tail goes through the kernel's scalar code, as it does for TD3's 400-300 layers."""
+    torch.manual_seed(0)
+    ref = nn.Sequential(nn.Linear(4, 37), nn.Tanh(), nn.Linear(37, 3))
+    net = copy.deepcopy(ref)
+    ref_opt = torch.optim.Adam(ref.parameters(), lr=3e-3, eps=1e-5, weight_decay=weight_decay,
+                               fused=True)
+    return ref, ref_opt, net, FlatAdam(net.parameters(), lr=3e-3, eps=1e-5,
+                                       weight_decay=weight_decay)
+
+
+def adam_steps(net: nn.Module, opt: torch.optim.Adam | FlatAdam, steps: int, seed: int) -> None:
+    gen = torch.Generator().manual_seed(seed)
+    for _ in range(steps):
+        opt.zero_grad(set_to_none=True)
+        net(torch.randn(8, 4, generator=gen) * 5).pow(2).sum().backward()
+        opt.step()
+
+
+def assert_same_parameters(a: nn.Module, b: nn.Module) -> None:
+    for p, q in zip(a.parameters(), b.parameters(), strict=True):
+        assert torch.equal(p, q)
+
+
+@pytest.mark.parametrize("weight_decay", [0.0, 0.01])
+def test_flat_adam_takes_torch_fused_adams_steps_bitwise(weight_decay: float) -> None:
+    ref, ref_opt, net, opt = adam_pair(weight_decay)
+    adam_steps(ref, ref_opt, 30, seed=1)
+    adam_steps(net, opt, 30, seed=1)
+    assert_same_parameters(ref, net)
+    torch.manual_seed(0)
+    start = nn.Sequential(nn.Linear(4, 37), nn.Tanh(), nn.Linear(37, 3))
+    assert not torch.equal(next(ref.parameters()), next(start.parameters()))  # it moved
+
+
+def test_flat_adam_state_dict_is_torch_adams_and_loads_both_ways() -> None:
+    ref, ref_opt, net, opt = adam_pair()
+    assert opt.state_dict()["state"] == {} == ref_opt.state_dict()["state"]  # before a step
+    adam_steps(ref, ref_opt, 5, seed=1)
+    adam_steps(net, opt, 5, seed=1)
+    mine, theirs = opt.state_dict(), ref_opt.state_dict()
+    assert mine["param_groups"] == theirs["param_groups"]
+    assert mine["state"].keys() == theirs["state"].keys()
+    for k, entry in theirs["state"].items():
+        assert entry.keys() == mine["state"][k].keys()
+        for name, t in entry.items():
+            ours = mine["state"][k][name]
+            assert torch.equal(t, ours) and t.dtype == ours.dtype
+    # Cross-load (lr 1.0 at construction: load_state_dict restores 3e-3) and continue.
+    ref2, net2 = copy.deepcopy(ref), copy.deepcopy(net)
+    torch_from_flat = torch.optim.Adam(ref2.parameters(), lr=1.0, fused=True)
+    torch_from_flat.load_state_dict(mine)
+    flat_from_torch = FlatAdam(net2.parameters(), lr=1.0)
+    flat_from_torch.load_state_dict(theirs)
+    assert flat_from_torch.param_groups[0]["lr"] == 3e-3
+    for n, o in ((ref, ref_opt), (net, opt), (ref2, torch_from_flat), (net2, flat_from_torch)):
+        adam_steps(n, o, 5, seed=2)
+    for other in (net, ref2, net2):
+        assert_same_parameters(ref, other)
+
+
+def test_flat_adam_clips_the_global_norm_bitwise_as_clip_grad_norm_does() -> None:
+    ref, ref_opt, net, opt = adam_pair()
+    x = torch.randn(8, 4) * 5
+    for n, o in ((ref, ref_opt), (net, opt)):
+        o.zero_grad()
+        n(x).pow(2).sum().backward()
+    ref_norm = nn.utils.clip_grad_norm_(ref.parameters(), 0.5)
+    norm = opt.clip_grad_norm_(0.5)
+    assert ref_norm > 0.5  # clipping is active
+    assert torch.equal(norm, ref_norm)
+    for p, q in zip(ref.parameters(), net.parameters(), strict=True):
+        assert torch.equal(p.grad, q.grad)
+    total = torch.linalg.vector_norm(torch.cat([q.grad.reshape(-1) for q in net.parameters()]))
+    torch.testing.assert_close(total, torch.tensor(0.5), rtol=1e-5, atol=0)
+
+
+def test_flat_adam_uses_a_gradient_that_replaced_its_view() -> None:
+    """``module.zero_grad(set_to_none=True)`` and a new backward give a parameter a gradient
+    outside the flat buffer; the next step must still use it (and the views come back)."""
+    ref, ref_opt, net, opt = adam_pair()
+    x = torch.randn(8, 4)
+    for n, o in ((ref, ref_opt), (net, opt)):
+        n.zero_grad(set_to_none=True)
+        n(x).pow(2).sum().backward()
+        o.step()
+    assert_same_parameters(ref, net)
+    assert all(p.grad is not None and p.grad.data_ptr() >= opt.grads.data_ptr()
+               for p in net.parameters())
+
+
+def test_flat_adam_refuses_a_moved_parameter_and_a_foreign_state() -> None:
+    _, _, net, opt = adam_pair()
+    other, _ = nets()
+    with pytest.raises(ValueError, match="over 2 tensors, this one 1 over 4"):
+        opt.load_state_dict(torch.optim.Adam([*other.parameters()][:2]).state_dict())
+    next(net.parameters()).data = torch.zeros(37, 4)  # what module.to() does
+    with pytest.raises(RuntimeError, match="no longer lives in the flat buffer"):
+        opt.step()

@@ -1,0 +1,176 @@
+"""A/B of an update-speed lever: one agent's ``update`` at a git revision against the working
+tree, side by side, and whether the two compute the same bits.
+
+    python benchmarks/levers.py --name flat_adam --base 0c46da2 --reps 5
+
+Issue 18 asks for every lever tried with its measured effect. A lever is a code change, so
+the comparison is two checkouts of drlzoo: ``--base`` (a revision, checked out with
+``git worktree`` into a temporary directory) and the working tree (``new``). For each spec
+(``--specs``: ``algo=... env=...`` override strings), each rep runs one fresh process per
+side, alternating base, new, base, new, ... so that a shared machine's drift hits both:
+
+- the agent is built as the trainer builds it (``threads=1``), its storage filled with
+  3,000 random-policy steps, and one batch sampled;
+- 30 warm-up updates, then ``--updates`` timed updates on that same batch (the update
+  alone: no env step, no sampling, which the lever does not touch);
+- after them, a SHA-1 of every tensor in ``agent.state_dict()`` (networks, optimizer
+  state, counters): equal hashes mean the lever changed the speed and not one bit of the
+  run.
+
+The report (``benchmarks/results/levers_<name>.md``) gives the median ms per update of each
+side, the ratio new/base, and whether the hashes matched.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from benchmarks.common import git_commit, machine
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = Path(__file__).resolve().parent / "results"
+DEFAULT_SPECS = [
+    "algo=dqn env=CartPole algo.batch_size=32 algo.hidden_sizes=[64,64]",  # SB3's DQN sizes
+    "algo=dqn env=CartPole",
+    "algo=td3 env=HalfCheetah",
+    "algo=sac env=HalfCheetah",
+    "algo=naf env=Pendulum",
+]
+
+
+def measure(spec: list[str], updates: int) -> dict:
+    """ms per update of ``spec`` with the drlzoo this process imports, and the state hash."""
+    import hashlib
+    import time
+
+    import numpy as np
+    import torch
+    from tests.conftest import train_config
+
+    import drlzoo
+    from drlzoo.runs.lifecycle import build
+
+    torch.set_num_threads(1)
+    torch.manual_seed(0)
+    tc = train_config(*spec, "threads=1")
+    env, _eval_env, agent, storage = build(tc, torch.device("cpu"))
+    if not hasattr(storage, "sample"):
+        raise SystemExit(f"{' '.join(spec)}: not a replay agent (its storage has no sample)")
+    obs, _ = env.reset(seed=0)
+    for _ in range(3000):
+        action = env.action_space.sample()
+        nxt, r, term, trunc, _ = env.step(action)
+        storage.add(obs, np.asarray(action), float(r), nxt, bool(term), bool(trunc))
+        obs = nxt if not (term or trunc) else env.reset()[0]
+    batch = storage.sample(tc.algo.batch_size)
+    for _ in range(30):
+        agent.update(batch)
+    t = time.perf_counter()
+    for _ in range(updates):
+        agent.update(batch)
+    ms = (time.perf_counter() - t) / updates * 1e3
+    digest = hashlib.sha1()
+
+    def walk(x: object) -> None:
+        if isinstance(x, torch.Tensor):
+            digest.update(x.detach().cpu().contiguous().numpy().tobytes())
+        elif isinstance(x, dict):
+            for k in sorted(x, key=str):
+                walk(x[k])
+        elif isinstance(x, list | tuple):
+            for v in x:
+                walk(v)
+
+    walk(agent.state_dict())
+    return {"ms": ms, "hash": digest.hexdigest()[:16], "drlzoo": drlzoo.__file__}
+
+
+def run_side(tree: Path, spec: str, updates: int) -> dict:
+    """One measurement in a fresh process importing the drlzoo (and tests) of ``tree``."""
+    env = {**os.environ, "PYTHONPATH": f"{tree / 'src'}:{tree}"}
+    out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--one", spec,
+                          "--updates", str(updates)], capture_output=True, text=True,
+                         cwd=tree, env=env)
+    if out.returncode != 0:
+        raise RuntimeError(f"{spec} in {tree}:\n{out.stderr[-3000:]}")
+    rec = json.loads(out.stdout.strip().splitlines()[-1])
+    if not rec["drlzoo"].startswith(str(tree)):
+        raise RuntimeError(f"imported {rec['drlzoo']}, not the drlzoo of {tree}")
+    return rec
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--name", help="the lever's name: results/levers_<name>.md")
+    p.add_argument("--base", help="the git revision without the lever")
+    p.add_argument("--specs", nargs="+", default=DEFAULT_SPECS)
+    p.add_argument("--reps", type=int, default=5)
+    p.add_argument("--updates", type=int, default=300)
+    p.add_argument("--one", help=argparse.SUPPRESS)
+    args = p.parse_args()
+    if args.one:
+        print(json.dumps(measure(args.one.split(), args.updates)))
+        return
+    if not (args.name and args.base):
+        p.error("--name and --base are required")
+    base_commit = subprocess.run(["git", "rev-parse", "--short", args.base], cwd=ROOT,
+                                 capture_output=True, text=True, check=True).stdout.strip()
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        base_tree = Path(tmp) / "base"
+        subprocess.run(["git", "worktree", "add", "--detach", str(base_tree), args.base],
+                       cwd=ROOT, check=True, capture_output=True)
+        try:
+            for spec in args.specs:
+                ms: dict[str, list[float]] = {"base": [], "new": []}
+                hashes: dict[str, set[str]] = {"base": set(), "new": set()}
+                for rep in range(args.reps):
+                    for side, tree in (("base", base_tree), ("new", ROOT)):
+                        rec = run_side(tree, spec, args.updates)
+                        ms[side].append(rec["ms"])
+                        hashes[side].add(rec["hash"])
+                        print(f"{spec} rep {rep} {side}: {rec['ms']:.3f} ms", flush=True)
+                rows.append((spec, ms, hashes))
+        finally:
+            subprocess.run(["git", "worktree", "remove", "--force", str(base_tree)], cwd=ROOT,
+                           check=False, capture_output=True)
+    lines = [
+        f"# Lever: {args.name}",
+        "",
+        f"- Command: `python benchmarks/levers.py --name {args.name} --base {args.base} "
+        f"--reps {args.reps} --updates {args.updates}`",
+        f"- base: {base_commit}; new: the working tree at {git_commit()} (with the lever)",
+        f"- Machine: {machine()}; one torch thread per process; fresh processes alternating "
+        "base, new, base, ...",
+        f"- Each figure: ms per `agent.update` over {args.updates} updates on one fixed batch "
+        "after 30 warm-up updates; the median of the reps. Same bits: the SHA-1 of the "
+        "agent's whole state after the updates is equal on both sides.",
+        "",
+        "| spec | base ms/update | new ms/update | new / base | per rep (base; new) "
+        "| same bits |",
+        "|---|---|---|---|---|---|",
+    ]
+    for spec, ms, hashes in rows:
+        b, n = statistics.median(ms["base"]), statistics.median(ms["new"])
+        same = len(hashes["base"]) == 1 and hashes["base"] == hashes["new"]
+        reps = (", ".join(f"{x:.2f}" for x in ms["base"]) + "; "
+                + ", ".join(f"{x:.2f}" for x in ms["new"]))
+        lines.append(f"| `{spec}` | {b:.3f} | {n:.3f} | {n / b:.2f} | {reps} "
+                     f"| {'yes' if same else 'no'} |")
+    lines.append("")
+    RESULTS.mkdir(exist_ok=True)
+    path = RESULTS / f"levers_{args.name}.md"
+    path.write_text("\n".join(lines))
+    print(f"report: {path}")
+
+
+if __name__ == "__main__":
+    main()
