@@ -114,6 +114,7 @@ def main() -> None:
     p.add_argument("--specs", nargs="+", default=DEFAULT_SPECS)
     p.add_argument("--reps", type=int, default=5)
     p.add_argument("--updates", type=int, default=300)
+    p.add_argument("--results", type=Path, default=RESULTS, help="where the report goes")
     p.add_argument("--one", help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.one:
@@ -166,8 +167,8 @@ def main() -> None:
         lines.append(f"| `{spec}` | {b:.3f} | {n:.3f} | {n / b:.2f} | {reps} "
                      f"| {'yes' if same else 'no'} |")
     lines.append("")
-    RESULTS.mkdir(exist_ok=True)
-    path = RESULTS / f"levers_{args.name}.md"
+    args.results.mkdir(parents=True, exist_ok=True)
+    path = args.results / f"levers_{args.name}.md"
     path.write_text("\n".join(lines))
     print(f"report: {path}")
 

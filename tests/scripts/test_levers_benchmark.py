@@ -1,0 +1,43 @@
+"""benchmarks/levers.py end to end on a tiny spec: a revision against the working tree.
+
+Against HEAD, a clean checkout's working tree is the same code, so the two sides must
+compute the same bits; this is what makes the script's "same bits" column a check that
+can fail (a lever that changes any tensor of the agent's state changes the hash)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+SCRIPT = ROOT / "benchmarks" / "levers.py"
+SPEC = "algo=dqn env=CartPole algo.batch_size=8 algo.hidden_sizes=[8]"
+
+
+def one(spec: str) -> dict:
+    out = subprocess.run([sys.executable, str(SCRIPT), "--one", spec, "--updates", "5"],
+                         capture_output=True, text=True, cwd=ROOT, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_a_measurement_hashes_the_agent_state_reproducibly() -> None:
+    a, b = one(SPEC), one(SPEC)
+    assert a["hash"] == b["hash"] and a["ms"] > 0
+    assert one(SPEC.replace("batch_size=8", "batch_size=9"))["hash"] != a["hash"]
+
+
+def test_head_against_a_clean_working_tree_is_the_same_bits(tmp_path: Path) -> None:
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+                           capture_output=True, text=True, check=True).stdout.strip()
+    if dirty:
+        pytest.skip("the working tree has uncommitted changes: HEAD is not the same code")
+    subprocess.run([sys.executable, str(SCRIPT), "--name", "t", "--base", "HEAD", "--specs",
+                    SPEC, "--reps", "1", "--updates", "5", "--results", str(tmp_path)],
+                   cwd=ROOT, check=True, capture_output=True, text=True)
+    report = (tmp_path / "levers_t.md").read_text()
+    row = next(line for line in report.splitlines() if line.startswith(f"| `{SPEC}`"))
+    assert row.endswith("| yes |"), row
