@@ -90,8 +90,9 @@ def box_dims(obs_space: gym.Space, action_space: gym.Space) -> tuple[int, int]:
 def adam(
     params: Iterable[Tensor], lr: float, weight_decay: float = 0.0, eps: float = 1e-8
 ) -> FlatAdam:
-    """Adam over the parameters flattened into one buffer: torch's fused kernel, called once
-    on one tensor (``ops/optim.py``; bitwise ``torch.optim.Adam(fused=True)``'s step)."""
+    """Adam over the parameters flattened into one buffer: torch's fused kernel called
+    directly, without torch.optim's per-step Python (``ops/optim.py``; bitwise
+    ``torch.optim.Adam(fused=True)``'s step)."""
     return FlatAdam(params, lr=lr, weight_decay=weight_decay, eps=eps)
 
 
