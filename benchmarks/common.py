@@ -49,6 +49,45 @@ def git_commit() -> str:
         return "unknown"
 
 
+def replay_agent(spec: list[str], fill_steps: int) -> tuple[Any, Any, Any, Any, float]:
+    """The env, agent and replay of ``python -m drlzoo.train <spec> threads=1``, built as the
+    trainer builds them (one torch thread, seed 0), the replay filled with ``fill_steps``
+    random-policy steps. Returns ``(train config, env, agent, storage, ms per env step)``,
+    the last one timing ``env.step`` plus ``storage.add``. Imports happen here, so a process
+    whose ``PYTHONPATH`` points at another checkout builds that checkout's agent."""
+    import numpy as np
+    import torch
+    from tests.conftest import train_config
+
+    from drlzoo.runs.lifecycle import build
+
+    torch.set_num_threads(1)
+    torch.manual_seed(0)
+    tc = train_config(*spec, "threads=1")
+    env, _eval_env, agent, storage = build(tc, torch.device("cpu"))
+    if not hasattr(storage, "sample"):
+        raise SystemExit(f"{' '.join(spec)}: not a replay agent (its storage has no sample)")
+    obs, _ = env.reset(seed=0)
+    t = time.perf_counter()
+    for _ in range(fill_steps):
+        action = env.action_space.sample()
+        nxt, r, term, trunc, _ = env.step(action)
+        storage.add(obs, np.asarray(action), float(r), nxt, bool(term), bool(trunc))
+        obs = nxt if not (term or trunc) else env.reset()[0]
+    return tc, env, agent, storage, (time.perf_counter() - t) / fill_steps * 1e3
+
+
+def time_updates(agent: Any, batch: Any, updates: int, warmup: int = 30) -> float:
+    """ms per ``agent.update(batch)`` over ``updates`` calls, after ``warmup`` untimed ones
+    (allocator and oneDNN primitives settle in the first few)."""
+    for _ in range(warmup):
+        agent.update(batch)
+    t = time.perf_counter()
+    for _ in range(updates):
+        agent.update(batch)
+    return (time.perf_counter() - t) / updates * 1e3
+
+
 def scalar_series(run_dir: Path, tag: str) -> list[tuple[int, float]]:
     """A TensorBoard scalar series of a run, read with TensorBoard's own reader over all its
     event files (a resumed run's segments too; a resume purges the points it repeats), one

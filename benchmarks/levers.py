@@ -33,7 +33,7 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from benchmarks.common import git_commit, machine
+from benchmarks.common import git_commit, machine, replay_agent, time_updates
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -49,34 +49,13 @@ DEFAULT_SPECS = [
 def measure(spec: list[str], updates: int) -> dict:
     """ms per update of ``spec`` with the drlzoo this process imports, and the state hash."""
     import hashlib
-    import time
 
-    import numpy as np
     import torch
-    from tests.conftest import train_config
 
     import drlzoo
-    from drlzoo.runs.lifecycle import build
 
-    torch.set_num_threads(1)
-    torch.manual_seed(0)
-    tc = train_config(*spec, "threads=1")
-    env, _eval_env, agent, storage = build(tc, torch.device("cpu"))
-    if not hasattr(storage, "sample"):
-        raise SystemExit(f"{' '.join(spec)}: not a replay agent (its storage has no sample)")
-    obs, _ = env.reset(seed=0)
-    for _ in range(3000):
-        action = env.action_space.sample()
-        nxt, r, term, trunc, _ = env.step(action)
-        storage.add(obs, np.asarray(action), float(r), nxt, bool(term), bool(trunc))
-        obs = nxt if not (term or trunc) else env.reset()[0]
-    batch = storage.sample(tc.algo.batch_size)
-    for _ in range(30):
-        agent.update(batch)
-    t = time.perf_counter()
-    for _ in range(updates):
-        agent.update(batch)
-    ms = (time.perf_counter() - t) / updates * 1e3
+    tc, _env, agent, storage, _ = replay_agent(spec, 3000)
+    ms = time_updates(agent, storage.sample(tc.algo.batch_size), updates)
     digest = hashlib.sha1()
 
     def walk(x: object) -> None:

@@ -36,7 +36,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from benchmarks.common import git_commit, machine
+from benchmarks.common import git_commit, machine, replay_agent, time_updates
 
 RESULTS = Path(__file__).resolve().parent / "results"
 MATMUL = {"aten::mm", "aten::addmm", "aten::bmm", "aten::baddbmm", "aten::addbmm"}
@@ -70,41 +70,18 @@ def category(name: str) -> str | None:
 
 
 def profile(spec: list[str], updates: int) -> dict:
-    import numpy as np
-    import torch
-    from tests.conftest import train_config
     from torch.profiler import ProfilerActivity
     from torch.profiler import profile as torch_profile
     from torch.utils.flop_counter import FlopCounterMode
 
-    from drlzoo.runs.lifecycle import build
-
-    torch.set_num_threads(1)
-    torch.manual_seed(0)
-    tc = train_config(*spec, "threads=1")
-    env, _eval_env, agent, storage = build(tc, torch.device("cpu"))
-    if not hasattr(storage, "sample"):
-        raise SystemExit(f"{' '.join(spec)}: not a replay agent (its storage has no sample)")
-    obs, _ = env.reset(seed=0)
-    t = time.perf_counter()
-    for _ in range(2000):
-        action = env.action_space.sample()
-        nxt, r, term, trunc, _ = env.step(action)
-        storage.add(obs, np.asarray(action), float(r), nxt, bool(term), bool(trunc))
-        obs = nxt if not (term or trunc) else env.reset()[0]
-    env_ms = (time.perf_counter() - t) / 2000 * 1e3  # env step + storage.add
+    tc, _env, agent, storage, env_ms = replay_agent(spec, 2000)
     batch_size = tc.algo.batch_size
     t = time.perf_counter()
     for _ in range(200):
         storage.sample(batch_size)
     sample_ms = (time.perf_counter() - t) / 200 * 1e3
     batch = storage.sample(batch_size)
-    for _ in range(30):
-        agent.update(batch)
-    t = time.perf_counter()
-    for _ in range(updates):
-        agent.update(batch)
-    update_ms = (time.perf_counter() - t) / updates * 1e3
+    update_ms = time_updates(agent, batch, updates)
     with FlopCounterMode(display=False) as counter:  # two: TD3's actor steps every other
         agent.update(batch)
         agent.update(batch)
