@@ -52,13 +52,15 @@ def git_commit() -> str:
 def replay_agent(spec: list[str], fill_steps: int) -> tuple[Any, Any, Any, Any, float]:
     """The env, agent and replay of ``python -m drlzoo.train <spec> threads=1``, built as the
     trainer builds them (one torch thread, seed 0), the replay filled with ``fill_steps``
-    random-policy steps. Returns ``(train config, env, agent, storage, ms per env step)``,
-    the last one timing ``env.step`` plus ``storage.add``. Imports happen here, so a process
-    whose ``PYTHONPATH`` points at another checkout builds that checkout's agent."""
+    random-policy steps (a recurrent agent's acting state noted with each, as the loop
+    does). Returns ``(train config, env, agent, storage, ms per env step)``, the last one
+    timing ``env.step`` plus ``storage.add``. Imports happen here, so a process whose
+    ``PYTHONPATH`` points at another checkout builds that checkout's agent."""
     import numpy as np
     import torch
     from tests.conftest import train_config
 
+    from drlzoo.protocols import RecurrentActor
     from drlzoo.runs.lifecycle import build
 
     torch.set_num_threads(1)
@@ -67,9 +69,12 @@ def replay_agent(spec: list[str], fill_steps: int) -> tuple[Any, Any, Any, Any, 
     env, _eval_env, agent, storage = build(tc, torch.device("cpu"))
     if not hasattr(storage, "sample"):
         raise SystemExit(f"{' '.join(spec)}: not a replay agent (its storage has no sample)")
+    recurrent = isinstance(agent, RecurrentActor)
     obs, _ = env.reset(seed=0)
     t = time.perf_counter()
     for _ in range(fill_steps):
+        if recurrent:
+            storage.note_state(agent.acting_state())
         action = env.action_space.sample()
         nxt, r, term, trunc, _ = env.step(action)
         storage.add(obs, np.asarray(action), float(r), nxt, bool(term), bool(trunc))

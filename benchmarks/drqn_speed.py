@@ -29,7 +29,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from benchmarks.common import git_commit, machine
+from benchmarks.common import git_commit, machine, replay_agent
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -44,26 +44,7 @@ VARIANTS: dict[str, list[str]] = {
 
 def measure(variant: str, updates: int) -> dict:
     """Updates/s of one variant, in this process."""
-    import numpy as np
-    import torch
-    from tests.conftest import train_config
-
-    from drlzoo.protocols import RecurrentActor
-    from drlzoo.runs.lifecycle import build
-
-    torch.set_num_threads(1)
-    torch.manual_seed(0)
-    tc = train_config(*VARIANTS[variant], "env=CartPoleNoVel", "threads=1")
-    env, _eval_env, agent, storage = build(tc, torch.device("cpu"))
-    recurrent = isinstance(agent, RecurrentActor)
-    obs, _ = env.reset(seed=0)
-    for _ in range(5000):
-        if recurrent:
-            storage.note_state(agent.acting_state())  # type: ignore[attr-defined]
-        action = env.action_space.sample()
-        nxt, r, term, trunc, _ = env.step(action)
-        storage.add(obs, np.asarray(action), float(r), nxt, bool(term), bool(trunc))
-        obs = nxt if not (term or trunc) else env.reset()[0]
+    tc, _env, agent, storage, _ = replay_agent([*VARIANTS[variant], "env=CartPoleNoVel"], 5000)
     batch_size = tc.algo.batch_size
     for _ in range(20):  # warm-up: allocator, oneDNN primitives
         agent.update(storage.sample(batch_size))

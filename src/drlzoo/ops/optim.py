@@ -246,7 +246,9 @@ class FlatAdam:
     def zero_grad(self, set_to_none: bool = True) -> None:
         """Zero the flat gradient (``set_to_none`` is accepted for torch's signature; the
         gradients stay views, they are never set to ``None``)."""
-        self._restore_grads()
+        for p, view in zip(self.params, self._views, strict=True):
+            if p.grad is not view:  # a replaced gradient is dropped: it is zeroed anyway
+                p.grad = view
         self.grads.zero_()
 
     def _restore_grads(self) -> None:
