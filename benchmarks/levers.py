@@ -17,8 +17,14 @@ side, alternating base, new, base, new, ... so that a shared machine's drift hit
   state, counters): equal hashes mean the lever changed the speed and not one bit of the
   run.
 
-The report (``benchmarks/results/levers_<name>.md``) gives the median ms per update of each
-side, the ratio new/base, and whether the hashes matched.
+With ``--steps N`` a rep is instead one whole training run of N env steps (``drlzoo.train``'s
+``train`` in the fresh process: the loop's acting, env stepping, replay writes and sampling
+as well as the updates), for levers outside ``update``; the figure is its wall time per
+1,000 env steps and the hash covers every tensor of the final checkpoint, replay buffer
+included (``checkpoint.buffer=true``).
+
+The report (``benchmarks/results/levers_<name>.md``) gives the median of each side, the
+ratio new/base, and whether the hashes matched.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shlex
 import statistics
 import subprocess
 import sys
@@ -46,16 +53,21 @@ DEFAULT_SPECS = [
 ]
 
 
-def measure(spec: list[str], updates: int) -> dict:
-    """ms per update of ``spec`` with the drlzoo this process imports, and the state hash."""
+def measure(spec: list[str], updates: int, steps: int = 0) -> dict:
+    """ms per update of ``spec`` (``steps`` = 0) or ms per 1,000 env steps of a whole run of
+    ``steps``, with the drlzoo this process imports, and the hash of the state after it."""
     import hashlib
 
     import torch
 
     import drlzoo
 
-    tc, _env, agent, storage, _ = replay_agent(spec, 3000)
-    ms = time_updates(agent, storage.sample(tc.algo.batch_size), updates)
+    if steps:
+        ms, state = whole_run(spec, steps)
+    else:
+        tc, _env, agent, storage, _ = replay_agent(spec, 3000)
+        ms = time_updates(agent, storage.sample(tc.algo.batch_size), updates)
+        state = agent.state_dict()
     digest = hashlib.sha1()
 
     def walk(x: object) -> None:
@@ -68,16 +80,39 @@ def measure(spec: list[str], updates: int) -> dict:
             for v in x:
                 walk(v)
 
-    walk(agent.state_dict())
+    walk(state)
     return {"ms": ms, "hash": digest.hexdigest()[:16], "drlzoo": drlzoo.__file__}
 
 
-def run_side(tree: Path, spec: str, updates: int) -> dict:
+def whole_run(spec: list[str], steps: int) -> tuple[float, dict]:
+    """ms per 1,000 env steps of one training run (seed 0, one thread, no evaluation but
+    the final one-episode one) and its final checkpoint, replay buffer included."""
+    import time
+
+    import torch
+    from tests.conftest import compose_config
+
+    from drlzoo.runs.checkpoint import checkpoint_path, load_checkpoint
+    from drlzoo.runs.lifecycle import train
+
+    torch.set_num_threads(1)
+    cfg = compose_config(*spec, f"total_steps={steps}", "seed=0", "threads=1",
+                         "eval.every=0", "eval.episodes=1", "checkpoint.every=0",
+                         "checkpoint.buffer=true", "log.progress=false")
+    with tempfile.TemporaryDirectory() as tmp:
+        t = time.perf_counter()
+        train(cfg, Path(tmp))
+        ms = (time.perf_counter() - t) / steps * 1e6
+        state = load_checkpoint(checkpoint_path(Path(tmp)))
+    return ms, state
+
+
+def run_side(tree: Path, spec: str, updates: int, steps: int = 0) -> dict:
     """One measurement in a fresh process importing the drlzoo (and tests) of ``tree``."""
     env = {**os.environ, "PYTHONPATH": f"{tree / 'src'}:{tree}"}
     out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--one", spec,
-                          "--updates", str(updates)], capture_output=True, text=True,
-                         cwd=tree, env=env)
+                          "--updates", str(updates), "--steps", str(steps)],
+                         capture_output=True, text=True, cwd=tree, env=env)
     if out.returncode != 0:
         raise RuntimeError(f"{spec} in {tree}:\n{out.stderr[-3000:]}")
     rec = json.loads(out.stdout.strip().splitlines()[-1])
@@ -93,11 +128,13 @@ def main() -> None:
     p.add_argument("--specs", nargs="+", default=DEFAULT_SPECS)
     p.add_argument("--reps", type=int, default=5)
     p.add_argument("--updates", type=int, default=300)
+    p.add_argument("--steps", type=int, default=0,
+                   help="time whole training runs of this many env steps instead of updates")
     p.add_argument("--results", type=Path, default=RESULTS, help="where the report goes")
     p.add_argument("--one", help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.one:
-        print(json.dumps(measure(args.one.split(), args.updates)))
+        print(json.dumps(measure(args.one.split(), args.updates, args.steps)))
         return
     if not (args.name and args.base):
         p.error("--name and --base are required")
@@ -114,7 +151,7 @@ def main() -> None:
                 hashes: dict[str, set[str]] = {"base": set(), "new": set()}
                 for rep in range(args.reps):
                     for side, tree in (("base", base_tree), ("new", ROOT)):
-                        rec = run_side(tree, spec, args.updates)
+                        rec = run_side(tree, spec, args.updates, args.steps)
                         ms[side].append(rec["ms"])
                         hashes[side].add(rec["hash"])
                         print(f"{spec} rep {rep} {side}: {rec['ms']:.3f} ms", flush=True)
@@ -122,20 +159,24 @@ def main() -> None:
         finally:
             subprocess.run(["git", "worktree", "remove", "--force", str(base_tree)], cwd=ROOT,
                            check=False, capture_output=True)
+    unit = "ms/1k steps" if args.steps else "ms/update"
     lines = [
         f"# Lever: {args.name}",
         "",
-        f"- Command: `python benchmarks/levers.py --name {args.name} --base {args.base} "
-        f"--reps {args.reps} --updates {args.updates}`",
+        f"- Command: `python benchmarks/levers.py {shlex.join(sys.argv[1:])}`",
         f"- base: {base_commit}; new: the working tree at {git_commit()} (with the lever)",
         f"- Machine: {machine()}; one torch thread per process; fresh processes alternating "
         "base, new, base, ...",
-        f"- Each figure: ms per `agent.update` over {args.updates} updates on one fixed batch "
-        "after 30 warm-up updates; the median of the reps. Same bits: the SHA-1 of the "
-        "agent's whole state after the updates is equal on both sides.",
+        (f"- Each figure: ms per 1,000 env steps of a whole training run of {args.steps:,} "
+         "steps (seed 0, `eval.every=0`, the final one-episode evaluation and checkpoint "
+         "included); the median of the reps. Same bits: the SHA-1 of every tensor of the "
+         "final checkpoint (agent, replay buffer, counters) is equal on both sides."
+         if args.steps else
+         f"- Each figure: ms per `agent.update` over {args.updates} updates on one fixed "
+         "batch after 30 warm-up updates; the median of the reps. Same bits: the SHA-1 of "
+         "the agent's whole state after the updates is equal on both sides."),
         "",
-        "| spec | base ms/update | new ms/update | new / base | per rep (base; new) "
-        "| same bits |",
+        f"| spec | base {unit} | new {unit} | new / base | per rep (base; new) | same bits |",
         "|---|---|---|---|---|---|",
     ]
     for spec, ms, hashes in rows:

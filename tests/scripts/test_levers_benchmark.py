@@ -18,8 +18,8 @@ SCRIPT = ROOT / "benchmarks" / "levers.py"
 SPEC = "algo=dqn env=CartPole algo.batch_size=8 algo.hidden_sizes=[8]"
 
 
-def one(spec: str) -> dict:
-    out = subprocess.run([sys.executable, str(SCRIPT), "--one", spec, "--updates", "5"],
+def one(spec: str, *extra: str) -> dict:
+    out = subprocess.run([sys.executable, str(SCRIPT), "--one", spec, "--updates", "5", *extra],
                          capture_output=True, text=True, cwd=ROOT, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -28,6 +28,13 @@ def test_a_measurement_hashes_the_agent_state_reproducibly() -> None:
     a, b = one(SPEC), one(SPEC)
     assert a["hash"] == b["hash"] and a["ms"] > 0
     assert one(SPEC.replace("batch_size=8", "batch_size=9"))["hash"] != a["hash"]
+
+
+def test_a_whole_run_hashes_its_final_checkpoint_reproducibly() -> None:
+    """``--steps``: a whole training run; the hash covers the checkpoint, buffer included."""
+    a, b = one(SPEC, "--steps", "400"), one(SPEC, "--steps", "400")
+    assert a["hash"] == b["hash"] and a["ms"] > 0
+    assert one(SPEC, "--steps", "404")["hash"] != a["hash"]  # one more transition stored
 
 
 def test_head_against_a_clean_working_tree_is_the_same_bits(tmp_path: Path) -> None:
