@@ -129,6 +129,15 @@ class ReplayBuffer:
         self.nstep = NStepAccumulator(n_step, gamma)
         self.pos = 0  # next slot to write
         self.size = 0
+        # On the CPU an env step is written through NumPy views of the same memory: six
+        # one-row writes cost ~2 us that way and ~50 us as torch indexing (dispatch and
+        # ``as_tensor`` per field), a tenth of a small DQN's whole step. The casts (float64
+        # observations to float32, Python floats to float32) round the same way, so the
+        # stored bits are the same.
+        self._rows: dict[str, np.ndarray] | None = (
+            {f: getattr(self, f).numpy() for f in _FIELDS} if self.device.type == "cpu"
+            else None
+        )
 
     def __len__(self) -> int:
         return self.size
@@ -158,15 +167,28 @@ class ReplayBuffer:
     def _write(self, t: NStepTransition) -> None:
         i = self.pos
         obs, action = t.start
+        rows = self._rows
+        if rows is not None:
+            rows["obs"][i] = obs
+            rows["action"][i] = action
+            rows["reward"][i] = t.reward
+            rows["next_obs"][i] = t.end
+            rows["terminated"][i] = float(t.terminated)
+            rows["discount"][i] = t.discount
+        else:
+            self._write_tensors(i, t)
+        self.sampler.on_add(i)
+        self.pos = (i + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+
+    def _write_tensors(self, i: int, t: NStepTransition) -> None:
+        obs, action = t.start
         self.obs[i] = torch.as_tensor(obs)
         self.action[i] = torch.as_tensor(action)
         self.reward[i] = t.reward
         self.next_obs[i] = torch.as_tensor(t.end)
         self.terminated[i] = float(t.terminated)
         self.discount[i] = t.discount
-        self.sampler.on_add(i)
-        self.pos = (i + 1) % self.capacity
-        self.size = min(self.size + 1, self.capacity)
 
     def sample(self, batch_size: int) -> Batch:
         if self.size == 0:

@@ -55,3 +55,31 @@ def test_empty_and_bad_capacity() -> None:
         ReplayBuffer(0, (1,), (1,))
     with pytest.raises(RuntimeError, match="empty"):
         ReplayBuffer(4, (1,), (1,)).sample(2)
+
+
+@pytest.mark.parametrize("action_dtype", [torch.float32, torch.int64])
+def test_cpu_writes_through_numpy_store_the_bits_torch_indexing_stores(
+        action_dtype: torch.dtype) -> None:
+    """The CPU buffer writes rows through NumPy views (a speed lever); the stored bits must
+    be those of the tensor writes it replaced, also for the casts: float64 observations
+    and rewards to float32, the n-step discount, int actions, tensors as inputs."""
+    rng = np.random.default_rng(0)
+    fast = ReplayBuffer(64, (5,), (2,), seed=0, action_dtype=action_dtype, n_step=3,
+                        gamma=0.97)
+    ref = ReplayBuffer(64, (5,), (2,), seed=0, action_dtype=action_dtype, n_step=3,
+                       gamma=0.97)
+    assert fast._rows is not None
+    ref._rows = None  # the torch-indexing path (the one a CUDA buffer takes)
+    for i in range(100):  # wraps around the 64 slots
+        obs, nxt = rng.standard_normal(5) * 1e3, rng.standard_normal(5) / 7
+        action = (rng.standard_normal(2) if action_dtype == torch.float32
+                  else rng.integers(0, 4, 2))
+        if i % 3 == 0:
+            obs = torch.as_tensor(obs)
+        reward = float(rng.standard_normal()) / 3
+        for buf in (fast, ref):
+            buf.add(obs, action, reward, nxt, i % 11 == 10, i % 17 == 16)
+    assert fast.size == ref.size == 64 and fast.pos == ref.pos
+    for name in ("obs", "action", "reward", "next_obs", "terminated", "discount"):
+        a, b = getattr(fast, name), getattr(ref, name)
+        assert a.dtype == b.dtype and a.numpy().tobytes() == b.numpy().tobytes(), name
