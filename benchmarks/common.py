@@ -49,6 +49,19 @@ def git_commit() -> str:
         return "unknown"
 
 
+def source_commit() -> str:
+    """The commit the library code of this checkout is at, ``+dirty`` when ``src/`` has
+    uncommitted changes: what a measurement that runs ``drlzoo`` from this tree ran."""
+    commit = git_commit()
+    try:
+        out = subprocess.run(["git", "status", "--porcelain", "--", "src"],
+                             capture_output=True, text=True, check=True,
+                             cwd=Path(__file__).resolve().parent.parent)
+    except (OSError, subprocess.CalledProcessError):
+        return commit
+    return commit + ("+dirty" if out.stdout.strip() else "")
+
+
 def replay_agent(spec: list[str], fill_steps: int) -> tuple[Any, Any, Any, Any, float]:
     """The env, agent and replay of ``python -m drlzoo.train <spec> threads=1``, built as the
     trainer builds them (one torch thread, seed 0), the replay filled with ``fill_steps``

@@ -49,7 +49,7 @@ from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from benchmarks.common import git_commit, machine
+from benchmarks.common import machine, source_commit
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "benchmarks" / "results"
@@ -711,7 +711,7 @@ def main(argv: list[str] | None = None) -> None:
     peer_versions = versions(args.peer_python)
     drlzoo_versions = versions(sys.executable)
     print(f"peers: {peer_versions}", flush=True)
-    commit, host = git_commit(), machine()
+    host = machine()
     data = load_results(json_path)
     for key in args.algos:
         spec = SPECS[key]
@@ -723,7 +723,12 @@ def main(argv: list[str] | None = None) -> None:
                   "the steady rate then includes part of the warm-up", flush=True)
         for cores in args.cores:
             t0, load0 = time.time(), os.getloadavg()[0]
+            # The row's own commit, taken before and after it: drlzoo's processes import
+            # the library from this tree, so a commit during the row shows as "a -> b".
+            commit = source_commit()
             runs = measure(spec, n, cores, args.rounds, args.peer_python)
+            if (after := source_commit()) != commit:
+                commit = f"{commit} -> {after}"
             row = {
                 "algo": key, "task": spec.task, "cores": cores, "steps": n,
                 "rounds": args.rounds, "sides": list(spec.sides), "runs": runs,
