@@ -38,6 +38,7 @@ import json
 import math
 import os
 import shutil
+import signal
 import statistics
 import subprocess
 import sys
@@ -678,7 +679,14 @@ def render(data: dict) -> str:
 
 # --- main ------------------------------------------------------------------------------
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
 def main(argv: list[str] | None = None) -> None:
+    # A kill (SIGTERM) must not leave the timed program running on its pinned core, where
+    # it would slow the next measurement: as an exception, ``subprocess.run`` kills it.
+    signal.signal(signal.SIGTERM, _interrupt)
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--algos", nargs="+", default=list(SPECS), choices=list(SPECS))
     p.add_argument("--cores", nargs="+", type=int, default=[1, 2])
