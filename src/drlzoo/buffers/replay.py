@@ -130,10 +130,11 @@ class ReplayBuffer:
         self.pos = 0  # next slot to write
         self.size = 0
         # On the CPU an env step is written through NumPy views of the same memory: six
-        # one-row writes cost ~2 us that way and ~50 us as torch indexing (dispatch and
-        # ``as_tensor`` per field), a tenth of a small DQN's whole step. The casts (float64
-        # observations to float32, Python floats to float32) round the same way, so the
-        # stored bits are the same.
+        # one-row NumPy writes cost a few microseconds, where torch indexing pays dispatch
+        # and an ``as_tensor`` per field, tens of microseconds; a whole run of SB3's small
+        # DQN took 0.92x the time (benchmarks/results/levers_replay_numpy_writes.md). The
+        # casts (float64 observations to float32, Python floats to float32) round the same
+        # way, so the stored bits are the same (tested).
         self._rows: dict[str, np.ndarray] | None = (
             {f: getattr(self, f).numpy() for f in _FIELDS} if self.device.type == "cpu"
             else None
