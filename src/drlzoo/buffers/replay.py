@@ -135,8 +135,8 @@ class ReplayBuffer:
         # DQN took 0.92x the time (benchmarks/results/levers_replay_numpy_writes.md). The
         # casts (float64 observations to float32, Python floats to float32) round the same
         # way, so the stored bits are the same (tested).
-        self._rows: dict[str, np.ndarray] | None = (
-            {f: getattr(self, f).numpy() for f in _FIELDS} if self.device.type == "cpu"
+        self._rows: tuple[np.ndarray, ...] | None = (
+            tuple(getattr(self, f).numpy() for f in _FIELDS) if self.device.type == "cpu"
             else None
         )
 
@@ -168,28 +168,16 @@ class ReplayBuffer:
     def _write(self, t: NStepTransition) -> None:
         i = self.pos
         obs, action = t.start
-        rows = self._rows
-        if rows is not None:
-            rows["obs"][i] = obs
-            rows["action"][i] = action
-            rows["reward"][i] = t.reward
-            rows["next_obs"][i] = t.end
-            rows["terminated"][i] = float(t.terminated)
-            rows["discount"][i] = t.discount
+        values = (obs, action, t.reward, t.end, float(t.terminated), t.discount)  # _FIELDS
+        if self._rows is not None:
+            for row, value in zip(self._rows, values, strict=True):
+                row[i] = value
         else:
-            self._write_tensors(i, t)
+            for f, value in zip(_FIELDS, values, strict=True):
+                getattr(self, f)[i] = torch.as_tensor(value)
         self.sampler.on_add(i)
         self.pos = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
-
-    def _write_tensors(self, i: int, t: NStepTransition) -> None:
-        obs, action = t.start
-        self.obs[i] = torch.as_tensor(obs)
-        self.action[i] = torch.as_tensor(action)
-        self.reward[i] = t.reward
-        self.next_obs[i] = torch.as_tensor(t.end)
-        self.terminated[i] = float(t.terminated)
-        self.discount[i] = t.discount
 
     def sample(self, batch_size: int) -> Batch:
         if self.size == 0:
