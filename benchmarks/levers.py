@@ -121,6 +121,11 @@ def run_side(tree: Path, spec: str, updates: int, steps: int = 0) -> dict:
     return rec
 
 
+def paired_ratio(base: list[float], new: list[float]) -> float:
+    """The median of ``new[k] / base[k]``: rep k's two sides ran back to back."""
+    return statistics.median(n / b for b, n in zip(base, new, strict=True))
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--name", help="the lever's name: results/levers_<name>.md")
@@ -176,15 +181,20 @@ def main() -> None:
          "batch after 30 warm-up updates; the median of the reps. Same bits: the SHA-1 of "
          "the agent's whole state after the updates is equal on both sides."),
         "",
-        f"| spec | base {unit} | new {unit} | new / base | per rep (base; new) | same bits |",
-        "|---|---|---|---|---|---|",
+        "Paired: the median over reps of rep k's new / rep k's base (the two ran one after "
+        "the other, so a drift of the machine's speed between reps cancels).",
+        "",
+        f"| spec | base {unit} | new {unit} | new / base | paired | per rep (base; new) "
+        "| same bits |",
+        "|---|---|---|---|---|---|---|",
     ]
     for spec, ms, hashes in rows:
         b, n = statistics.median(ms["base"]), statistics.median(ms["new"])
         same = len(hashes["base"]) == 1 and hashes["base"] == hashes["new"]
         reps = (", ".join(f"{x:.2f}" for x in ms["base"]) + "; "
                 + ", ".join(f"{x:.2f}" for x in ms["new"]))
-        lines.append(f"| `{spec}` | {b:.3f} | {n:.3f} | {n / b:.2f} | {reps} "
+        lines.append(f"| `{spec}` | {b:.3f} | {n:.3f} | {n / b:.2f} "
+                     f"| {paired_ratio(ms['base'], ms['new']):.2f} | {reps} "
                      f"| {'yes' if same else 'no'} |")
     lines.append("")
     args.results.mkdir(parents=True, exist_ok=True)

@@ -48,3 +48,14 @@ def test_head_against_a_clean_working_tree_is_the_same_bits(tmp_path: Path) -> N
     report = (tmp_path / "levers_t.md").read_text()
     row = next(line for line in report.splitlines() if line.startswith(f"| `{SPEC}`"))
     assert row.endswith("| yes |"), row
+
+
+def test_the_paired_ratio_cancels_a_drift_between_reps() -> None:
+    """The machine slows down 1.5x between reps 0 and 1; each rep's new side is 0.9x its
+    base. The ratio of medians mixes the reps (1.05 / 1.25 here); the paired one is 0.9."""
+    sys.path.insert(0, str(ROOT))
+    from benchmarks.levers import paired_ratio
+
+    base, new = [1.0, 1.5, 1.5], [0.9, 1.35, 1.35]
+    assert paired_ratio(base, new) == pytest.approx(0.9)
+    assert paired_ratio([2.0, 4.0, 1.0], [1.0, 4.0, 3.0]) == pytest.approx(1.0)

@@ -16,6 +16,7 @@ from gymnasium.envs.registration import load_env_creator
 
 from drlzoo.envs.atari import atari_make_kwargs, is_atari, register_atari_envs, wrap_atari
 from drlzoo.envs.partial import Flicker, MaskObservation, stack_vector_observations
+from drlzoo.envs.vector import SameStepSyncVectorEnv
 from drlzoo.errors import ConfigError
 
 
@@ -119,7 +120,7 @@ def make_vector_env(env_cfg: Any, num_envs: int, seed: int, vector: str = "sync"
     mode = gym.vector.AutoresetMode.SAME_STEP
     if vector == "async":
         return gym.vector.AsyncVectorEnv(fns, autoreset_mode=mode)
-    return gym.vector.SyncVectorEnv(fns, autoreset_mode=mode)
+    return SameStepSyncVectorEnv(fns)  # SyncVectorEnv less the per-step infos (envs/vector.py)
 
 
 def env_state(env: Any) -> Any:
