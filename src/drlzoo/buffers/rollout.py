@@ -170,6 +170,11 @@ class RolloutBuffer:
         self._np = {k: v.numpy() for k, v in host.items()}
         self._host = host
         on_cpu = self.device.type == "cpu"
+        # On the CPU the agent-side fields are written through NumPy views of their tensors
+        # too: a ``Tensor.copy_`` per field and step cost more than the rest of ``add``
+        # (issue 18). The casts round as ``copy_`` does, so the stored bits are the same.
+        self._views = ((self.obs.numpy(), self.actions.numpy(), self.log_probs.numpy())
+                       if on_cpu else None)
         dev_t = {k: v if on_cpu else v.to(dev) for k, v in host.items()}
         self.rewards, self.terminated, self.truncated = (
             dev_t["rewards"], dev_t["terminated"], dev_t["truncated"])
@@ -224,6 +229,14 @@ class RolloutBuffer:
         # Strict: an (N, H, W, C) vs (N, C, H, W) mix-up has the right size but is a bug.
         raise ValueError(f"{name}: expected shape {want}, got {tuple(t.shape)}")
 
+    def _batched_np(self, x: ArrayLike, name: str, item_shape: tuple[int, ...]) -> np.ndarray:
+        """``_batched`` for the CPU's NumPy writes (the same shape rules)."""
+        a = x.detach().cpu().numpy() if isinstance(x, Tensor) else np.asarray(x)
+        want = (self.num_envs, *item_shape)
+        if a.shape == want or (self.num_envs == 1 and a.shape == item_shape):
+            return a  # an unbatched single env broadcasts into its (1, ...) slot
+        raise ValueError(f"{name}: expected shape {want}, got {a.shape}")
+
     def add(
         self,
         obs: ArrayLike,
@@ -248,9 +261,15 @@ class RolloutBuffer:
         t, np_ = self.pos, self._np
         term = self._per_env_np(terminated, "terminated").astype(bool, copy=False)
         trunc = self._per_env_np(truncated, "truncated").astype(bool, copy=False)
-        self.obs[t].copy_(self._batched(obs, "obs", self.obs_shape))
-        self.actions[t].copy_(self._batched(actions, "actions", self.action_shape))
-        self.log_probs[t].copy_(self._per_env(log_probs, "log_probs"))
+        if self._views is not None:
+            obs_np, actions_np, log_probs_np = self._views
+            obs_np[t] = self._batched_np(obs, "obs", self.obs_shape)
+            actions_np[t] = self._batched_np(actions, "actions", self.action_shape)
+            log_probs_np[t] = self._per_env_np(log_probs, "log_probs")
+        else:
+            self.obs[t].copy_(self._batched(obs, "obs", self.obs_shape))
+            self.actions[t].copy_(self._batched(actions, "actions", self.action_shape))
+            self.log_probs[t].copy_(self._per_env(log_probs, "log_probs"))
         if values is None:
             self._values_missing = True
         else:

@@ -492,3 +492,46 @@ def test_reset_with_fresh_episodes_forgets_pending_autoresets() -> None:
     buf.reset(fresh_episodes=True)  # the loop called envs.reset() itself
     buf.add(np.zeros(1), 0.0, 0.0, 1.0, 0.0, False, False)
     assert bool(buf.valid[0, 0])
+
+
+@pytest.mark.parametrize(("obs_dtype", "action_dtype"), [
+    (torch.float32, torch.float32), (torch.uint8, torch.int64), (torch.float32, torch.int64)])
+def test_cpu_writes_through_numpy_store_the_bits_tensor_copies_store(
+        obs_dtype: torch.dtype, action_dtype: torch.dtype) -> None:
+    """On the CPU ``add`` writes obs, actions and log-probs through NumPy views (a speed
+    lever); the stored bits must be those of the ``Tensor.copy_`` writes it replaced, also
+    for the casts (float64 arrays and tensors to float32, int64 actions into a float
+    store) and for one unbatched env's inputs."""
+    rng = np.random.default_rng(0)
+    for n_envs in (3, 1):
+        obs_shape = (4, 3) if obs_dtype == torch.uint8 else (5,)
+        action_shape = () if action_dtype == torch.int64 else (2,)
+        bufs = [RolloutBuffer(6, n_envs, obs_shape, action_shape, obs_dtype=obs_dtype,
+                              action_dtype=action_dtype, autoreset_mode=AutoresetMode.SAME_STEP)
+                for _ in range(2)]
+        fast, ref = bufs
+        assert fast._views is not None
+        ref._views = None  # the tensor path (the one a CUDA rollout takes)
+        for i in range(6):
+            shape = (n_envs, *obs_shape) if n_envs > 1 or i % 2 else obs_shape
+            obs: object = (rng.integers(0, 256, shape).astype(np.uint8)
+                           if obs_dtype == torch.uint8 else rng.standard_normal(shape) * 1e3)
+            if i % 3 == 0:
+                obs = torch.as_tensor(obs)
+            actions = (torch.as_tensor(rng.integers(0, 4, (n_envs, *action_shape)))
+                       if action_dtype == torch.int64
+                       else torch.as_tensor(rng.standard_normal((n_envs, 2)) / 7))
+            log_probs = torch.as_tensor(rng.standard_normal(n_envs) / 3)
+            for buf in bufs:
+                buf.add(obs, actions, log_probs, rng.standard_normal(n_envs) * 0,
+                        None, np.zeros(n_envs, bool), np.zeros(n_envs, bool))
+        for name in ("obs", "actions", "log_probs"):
+            a, b = getattr(fast, name), getattr(ref, name)
+            assert a.dtype == b.dtype and a.numpy().tobytes() == b.numpy().tobytes(), name
+
+
+def test_the_numpy_writes_keep_the_shape_check() -> None:
+    buf = RolloutBuffer(4, 2, (3, 5), autoreset_mode=AutoresetMode.SAME_STEP)
+    with pytest.raises(ValueError, match=r"obs: expected shape \(2, 3, 5\), got \(2, 5, 3\)"):
+        buf.add(np.zeros((2, 5, 3)), np.zeros(2), np.zeros(2), np.zeros(2), None,
+                np.zeros(2, bool), np.zeros(2, bool))
