@@ -142,11 +142,15 @@ class RolloutActor:
         sampled: Tensor = self.policy.sample(dist, self.generator)
         return sampled
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def step(self, obs: Tensor) -> tuple[Tensor, Tensor, Tensor]:
         """``(action, log pi(action|s), normalised s)`` for one step of every env. The
         values ``V(s)`` are not computed here: the loop asks for a whole rollout's at once
-        (``values(..., normalized=True)``), which is one forward pass instead of n_steps."""
+        (``values(..., normalized=True)``), which is one forward pass instead of n_steps.
+
+        Inference mode, not ``no_grad``: the rollout's dozen small ops per step skip the
+        autograd bookkeeping (version counters, views), the same arithmetic (issue 18). The
+        outputs are inference tensors, which the rollout store copies."""
         if self.obs_norm is not None:
             self.obs_norm.rms.update(obs)
         obs = self.normalize(obs)

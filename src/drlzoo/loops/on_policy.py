@@ -131,9 +131,8 @@ class OnPolicyLoop(LoopBase):
         for _ in range(self.cfg.algo.n_steps):
             obs_t = batch_tensor(obs, device)
             action, log_prob, obs_t = agent.step(obs_t)  # obs_t: as the policy saw it
-            env_action = action.cpu().numpy()
-            if self._clip:
-                env_action = np.clip(env_action, -1.0, 1.0)
+            # (One clamp op on the tensor costs less than np.clip's Python dispatch.)
+            env_action = (action.clamp(-1.0, 1.0) if self._clip else action).cpu().numpy()
             next_obs, reward, terminated, truncated, infos = envs.step(env_action)
             final_values = None
             if truncated.any():  # value the true final observations of time-limited envs
