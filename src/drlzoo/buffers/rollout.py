@@ -112,8 +112,15 @@ def gae(
     # its advantage must not flow back across the boundary: a factor 0 there. (A product is
     # safe here: the running sum is finite, the NaN-prone bootstrap was masked above.)
     carry = (~end).to(deltas.dtype) * (gamma * lam)
-    # Views made once (``unbind``) and one stack at the end: on a rollout of a few steps the
-    # per-op overhead, not the arithmetic, is the cost. (Not addcmul: its rounding differs.)
+    if deltas.device.type == "cpu":
+        return _backward_recursion_numpy(deltas.detach(), carry)
+    return _backward_recursion_torch(deltas, carry)
+
+
+def _backward_recursion_torch(deltas: Tensor, carry: Tensor) -> Tensor:
+    """``A_t = δ_t + c_t A_{t+1}``, ``A_T = 0``, one multiply and one add per step.
+    Views made once (``unbind``) and one stack at the end: on a rollout of a few steps the
+    per-op overhead, not the arithmetic, is the cost. (Not addcmul: its rounding differs.)"""
     running = torch.zeros_like(deltas[0])
     out = []
     for delta_t, carry_t in zip(reversed(deltas.unbind(0)), reversed(carry.unbind(0)),
@@ -121,6 +128,19 @@ def gae(
         running = delta_t + carry_t * running
         out.append(running)
     return torch.stack(out[::-1])
+
+
+def _backward_recursion_numpy(deltas: Tensor, carry: Tensor) -> Tensor:
+    """The same recursion over NumPy views of CPU tensors: the same two correctly rounded
+    operations per step in the same order, so the same bits, at about a microsecond per
+    operation where a torch op costs several (a 2,048-step rollout: ~4 ms, not ~35)."""
+    d, c = deltas.numpy(), carry.numpy()
+    out = np.empty_like(d)
+    running = np.zeros_like(d[0])
+    for t in range(d.shape[0] - 1, -1, -1):
+        running = d[t] + c[t] * running
+        out[t] = running
+    return torch.from_numpy(out)
 
 
 class RolloutBuffer:

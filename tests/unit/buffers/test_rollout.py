@@ -535,3 +535,17 @@ def test_the_numpy_writes_keep_the_shape_check() -> None:
     with pytest.raises(ValueError, match=r"obs: expected shape \(2, 3, 5\), got \(2, 5, 3\)"):
         buf.add(np.zeros((2, 5, 3)), np.zeros(2), np.zeros(2), np.zeros(2), None,
                 np.zeros(2, bool), np.zeros(2, bool))
+
+
+@pytest.mark.parametrize("shape", [(7,), (40, 3), (5, 2, 2)])
+def test_gae_numpy_recursion_is_the_torch_recursion_bit_for_bit(shape: tuple[int, ...]) -> None:
+    """On the CPU ``gae`` runs its backward recursion in NumPy (a speed lever); the bits
+    must be those of the torch recursion it replaced (the one a CUDA rollout runs)."""
+    from drlzoo.buffers.rollout import _backward_recursion_numpy, _backward_recursion_torch
+
+    g = torch.Generator().manual_seed(0)
+    deltas = torch.randn(shape, generator=g) * 1e2
+    carry = (torch.rand(shape, generator=g) > 0.1).float() * (0.99 * 0.95)
+    a, b = _backward_recursion_numpy(deltas, carry), _backward_recursion_torch(deltas, carry)
+    assert a.dtype == b.dtype == torch.float32 and a.shape == b.shape
+    assert a.numpy().tobytes() == b.numpy().tobytes()
