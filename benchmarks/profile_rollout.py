@@ -136,6 +136,27 @@ def profile(spec: list[str], steps: int) -> dict[str, Any]:
             "sub": {k: v for k, v in spent.items() if k.startswith("update: ")}}
 
 
+def time_gae(shape: tuple[int, int], reps: int = 7) -> dict[str, float]:
+    """ms per GAE backward recursion over a ``(n_steps, num_envs)`` rollout, torch's loop
+    against the NumPy one the CPU uses (the same bits), interleaved, medians of ``reps``."""
+    import statistics
+
+    import torch
+
+    from drlzoo.buffers.rollout import _backward_recursion_numpy, _backward_recursion_torch
+
+    deltas, carry = torch.randn(shape), torch.full(shape, 0.99 * 0.95)
+    times: dict[str, list[float]] = {"torch": [], "numpy": []}
+    for _ in range(reps):
+        for side, fn in (("torch", _backward_recursion_torch),
+                         ("numpy", _backward_recursion_numpy)):
+            t = time.perf_counter()
+            for _ in range(20):
+                fn(deltas, carry)
+            times[side].append((time.perf_counter() - t) / 20 * 1e3)
+    return {side: statistics.median(v) for side, v in times.items()}
+
+
 def report(results: dict[str, dict[str, Any]], argv: list[str]) -> str:
     lines = [
         "# Where an on-policy env step goes",
@@ -161,6 +182,12 @@ def report(results: dict[str, dict[str, Any]], argv: list[str]) -> str:
             lines.append(f"- {key}: " + ", ".join(
                 f"{k.removeprefix('update: ')} {v / r['steps'] * 1e6:.0f}"
                 for k, v in r["sub"].items()))
+    lines += ["", "GAE's backward recursion, ms per rollout (torch's loop; the NumPy loop the "
+              "CPU runs, same bits; interleaved, medians of 7):", ""]
+    for shape in ((2048, 1), (5, 8)):
+        g = time_gae(shape)
+        lines.append(f"- {shape[0]:,} steps x {shape[1]} envs: torch {g['torch']:.3f}, "
+                     f"NumPy {g['numpy']:.3f}")
     lines += ["", "Specs:", ""]
     for key, r in results.items():
         lines.append(f"- {key}: `{' '.join(r['spec'])}`")
