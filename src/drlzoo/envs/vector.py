@@ -3,8 +3,9 @@ the per-step bookkeeping the on-policy loop never reads.
 
 Gymnasium's ``SyncVectorEnv.step`` batches every key of every sub-env's ``info`` into
 arrays with ``_key`` masks at every step, and deep-copies the batched observation. On a
-one-env MuJoCo rollout (TRPO and PPO on HalfCheetah) that bookkeeping cost about as much as
-the physics: 280 against 128 µs per step (the raw env), profiled in issue 18.
+one-env MuJoCo rollout (TRPO and PPO on HalfCheetah) that bookkeeping cost half as much as
+the physics: 178-192 µs per step against 97 for the raw env, and 130-139 with this class
+(issue 18; the README's lever table).
 
 This subclass steps the same envs in the same order and returns the same observations,
 rewards, ``terminated`` and ``truncated`` arrays, bit for bit. Its ``infos`` hold only what
