@@ -239,23 +239,28 @@ class RolloutBuffer:
             raise ValueError(f"{name}: expected {self.num_envs} values, got shape {a.shape}")
         return a.reshape(self.num_envs)
 
+    def _is_unbatched(self, shape: tuple[int, ...], name: str, item_shape: tuple[int, ...]
+                      ) -> bool:
+        """``shape`` is ``(num_envs, *item_shape)`` (False) or, for one env, ``item_shape``
+        (True); anything else is an error. Strict: an (N, H, W, C) vs (N, C, H, W) mix-up
+        has the right size but is a bug."""
+        want = (self.num_envs, *item_shape)
+        if shape == want:
+            return False
+        if self.num_envs == 1 and shape == item_shape:
+            return True
+        raise ValueError(f"{name}: expected shape {want}, got {shape}")
+
     def _batched(self, x: ArrayLike, name: str, item_shape: tuple[int, ...]) -> Tensor:
         t = x.detach() if isinstance(x, Tensor) else torch.as_tensor(x)
-        want = (self.num_envs, *item_shape)
-        if t.shape == want:
-            return t
-        if self.num_envs == 1 and t.shape == item_shape:  # one unbatched env
-            return t.unsqueeze(0)
-        # Strict: an (N, H, W, C) vs (N, C, H, W) mix-up has the right size but is a bug.
-        raise ValueError(f"{name}: expected shape {want}, got {tuple(t.shape)}")
+        return t.unsqueeze(0) if self._is_unbatched(tuple(t.shape), name, item_shape) else t
 
     def _batched_np(self, x: ArrayLike, name: str, item_shape: tuple[int, ...]) -> np.ndarray:
-        """``_batched`` for the CPU's NumPy writes (the same shape rules)."""
+        """``_batched`` for the CPU's NumPy writes (an unbatched single env broadcasts into
+        its ``(1, ...)`` slot)."""
         a = x.detach().cpu().numpy() if isinstance(x, Tensor) else np.asarray(x)
-        want = (self.num_envs, *item_shape)
-        if a.shape == want or (self.num_envs == 1 and a.shape == item_shape):
-            return a  # an unbatched single env broadcasts into its (1, ...) slot
-        raise ValueError(f"{name}: expected shape {want}, got {a.shape}")
+        self._is_unbatched(a.shape, name, item_shape)
+        return a
 
     def add(
         self,
