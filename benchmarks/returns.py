@@ -36,6 +36,8 @@ PUBLISHED = {
     ("a2c", "Hopper", 1_000_000): "733.5 ± 376.6 (SB3 rl-zoo, v3)",
     ("trpo", "HalfCheetah", 1_000_000): "1785.5 ± 68.7 (SB3 rl-zoo, sb3-contrib, v3)",
     ("trpo", "Hopper", 1_000_000): "3618.4 ± 356.8 (SB3 rl-zoo, sb3-contrib, v3)",
+    ("ppo", "HalfCheetah", 1_000_000): "5819.1 ± 663.5 (SB3 rl-zoo, v3)",
+    ("ppo", "Hopper", 1_000_000): "2410.4 ± 10.0 (SB3 rl-zoo, v3)",
 }
 
 
