@@ -4,7 +4,7 @@
 
 For each name, reads ``results/<name>/<algo>_seed<k>.json`` (written by ``returns.py``) and,
 when present, ``results/<name>_sb3/<algo>_seed<k>.json`` (the peer runs of
-``sb3_a2c_mujoco.py``, shown as ``sb3-<algo>``), and draws ``results/<name>.png``: per
+``sb3_mujoco.py``, shown as ``sb3-<algo>``), and draws ``results/<name>.png``: per
 algorithm the mean evaluation return over seeds with a shaded 95% bootstrap CI of the mean,
 exactly as ``python -m drlzoo.plot`` draws run dirs (the same grouping, alignment and CI).
 """

@@ -135,10 +135,10 @@ class RolloutActor:
 
     @torch.no_grad()
     def act(self, obs: Tensor, deterministic: bool = False) -> Tensor:
-        dist = self.policy.distribution(self.normalize(obs))
         if deterministic:
-            out: Tensor = self.policy.mode(dist)
+            out: Tensor = self.policy.greedy(self.normalize(obs))
             return out
+        dist = self.policy.distribution(self.normalize(obs))
         sampled: Tensor = self.policy.sample(dist, self.generator)
         return sampled
 

@@ -84,6 +84,10 @@ class CategoricalPolicy(nn.Module):
         assert isinstance(dist, Categorical)
         return dist.probs.argmax(dim=-1)
 
+    def greedy(self, obs: Tensor) -> Tensor:
+        """The deterministic action, ``argmax_a pi(a|s)``: ``mode(distribution(obs))``."""
+        return self.mode(self.distribution(obs))
+
 
 class DiagGaussianPolicy(nn.Module):
     def __init__(self, obs_dim: int, act_dim: int, hidden_sizes: Sequence[int],
@@ -131,6 +135,13 @@ class DiagGaussianPolicy(nn.Module):
     def mode(self, dist: Distribution) -> Tensor:
         assert isinstance(dist, Independent) and isinstance(dist.base_dist, Normal)
         return dist.base_dist.loc
+
+    def greedy(self, obs: Tensor) -> Tensor:
+        """The deterministic action, the mean ``mu(s)``: ``mode(distribution(obs))`` without
+        the exp of the log-std and the two distribution objects, which at batch 1 cost a
+        quarter of an evaluation step of a 256-256 MLP (issue 18)."""
+        out: Tensor = self.mean(obs)
+        return out
 
 
 class ValueHead(nn.Module):

@@ -52,3 +52,12 @@ def test_categorical_sampling_per_row_and_never_an_impossible_action() -> None:
     for row, probs in ((0, [0.7, 0.0, 0.3]), (1, [0.0, 0.1, 0.9])):
         freq = torch.bincount(a[row::2], minlength=3).float() / 10000
         assert torch.allclose(freq, torch.tensor(probs), atol=0.015), (row, freq)
+
+
+@pytest.mark.parametrize("policy", [CategoricalPolicy(3, 4, [8]),
+                                    DiagGaussianPolicy(3, 2, [8], log_std_init=-2.0)])
+@pytest.mark.parametrize("batch", [1, 33])
+def test_greedy_is_the_mode_of_the_distribution_bit_for_bit(policy, batch: int) -> None:
+    obs = torch.randn(batch, 3)
+    with torch.no_grad():
+        assert torch.equal(policy.greedy(obs), policy.mode(policy.distribution(obs)))
