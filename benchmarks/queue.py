@@ -1,0 +1,110 @@
+"""Run a plan of long benchmark commands on N lanes (one per core), continuing where the last
+session stopped.
+
+    nohup python benchmarks/queue.py benchmarks/plan.txt --lanes 2 > queue.log 2>&1 &
+    python benchmarks/queue.py benchmarks/plan.txt --dry-run     # the plan, nothing run
+    kill -TERM <queue pid>                                       # before a session ends
+
+The plan is one shell command per line (a line starting with ``#`` is a comment), in
+priority order. Each lane
+takes the next command when its last one ends, so two cores stay busy with no one watching.
+The queue keeps no state of its own: every benchmark script it runs is resumable by itself
+(finished seeds are skipped, a run cut by a stop signal continues from its checkpoint), so
+running the same plan again next session continues it, and a finished command costs a few
+seconds to confirm.
+
+SIGTERM or SIGINT to the queue is passed on as SIGTERM to every running command's process
+group, so each training run writes its checkpoint and marks itself interrupted, which is
+what lets the next session resume it rather than restart it; the queue then waits for them
+and exits 143 (130 for SIGINT). Each command's output goes to ``<log-dir>/<line>.log``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def read_plan(path: Path) -> list[tuple[int, str]]:
+    """``(line number, command)`` for every non-empty, non-comment line of the plan."""
+    plan = []
+    for number, line in enumerate(path.read_text().splitlines(), start=1):
+        command = line.strip()
+        if command and not command.startswith("#"):
+            plan.append((number, command))
+    return plan
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("plan", type=Path)
+    p.add_argument("--lanes", type=int, default=2, help="commands at a time (one per core)")
+    p.add_argument("--log-dir", type=Path, default=ROOT / "runs" / "queue")
+    p.add_argument("--dry-run", action="store_true", help="print the plan and exit")
+    args = p.parse_args(argv)
+    if args.lanes < 1:
+        p.error(f"--lanes must be at least 1, got {args.lanes}")
+    if not args.plan.is_file():
+        p.error(f"no plan file {args.plan}")
+    plan = read_plan(args.plan)
+    if args.dry_run:
+        for number, command in plan:
+            print(f"{number:4d}  {command}")
+        return 0
+    args.log_dir.mkdir(parents=True, exist_ok=True)
+
+    stopping: list[int] = []
+
+    def stop(signum: int, _frame: object) -> None:
+        stopping.append(signum)
+
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
+    pending = list(plan)
+    running: dict[subprocess.Popen[bytes], tuple[int, str]] = {}
+    failed: list[str] = []
+    while (pending or running) and not stopping:
+        while pending and len(running) < args.lanes:
+            number, command = pending.pop(0)
+            log = (args.log_dir / f"line{number}.log").open("ab")
+            log.write(f"\n# {time.strftime('%Y-%m-%d %H:%M:%S')} $ {command}\n".encode())
+            log.flush()
+            # A process group per command: the stop signal reaches every process it starts.
+            proc = subprocess.Popen(["bash", "-c", command], cwd=ROOT, stdout=log,
+                                    stderr=subprocess.STDOUT, start_new_session=True)
+            running[proc] = (number, command)
+            print(f"{time.strftime('%H:%M:%S')} start line {number}: {command}", flush=True)
+        time.sleep(1.0)
+        for proc in [q for q in running if q.poll() is not None]:
+            number, command = running.pop(proc)
+            print(f"{time.strftime('%H:%M:%S')} line {number} exit {proc.returncode}",
+                  flush=True)
+            if proc.returncode != 0:
+                failed.append(f"line {number} (exit {proc.returncode}): {command}")
+    if stopping:
+        for proc in running:
+            with contextlib.suppress(ProcessLookupError):  # it ended meanwhile
+                os.killpg(proc.pid, signal.SIGTERM)
+        for proc, (number, _) in running.items():
+            proc.wait()
+            print(f"{time.strftime('%H:%M:%S')} line {number} stopped (exit {proc.returncode})",
+                  flush=True)
+        print(f"stopped by signal {stopping[0]}; {len(pending)} command(s) not started",
+              flush=True)
+        return 130 if stopping[0] == signal.SIGINT else 143
+    for line in failed:
+        print(f"failed: {line}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+

@@ -1,0 +1,65 @@
+"""benchmarks/queue.py: a plan of commands on N lanes; a stop signal reaches every command.
+
+What the next session's resume depends on is that each running command gets SIGTERM (so a
+training run checkpoints) and that the queue waits for it before exiting."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+SCRIPT = ROOT / "benchmarks" / "queue.py"
+
+
+def run_queue(plan: Path, log_dir: Path, *extra: str) -> subprocess.Popen[str]:
+    return subprocess.Popen([sys.executable, str(SCRIPT), str(plan), "--log-dir", str(log_dir),
+                             *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def test_every_command_runs_on_two_lanes_and_a_failure_is_reported(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    plan = tmp_path / "plan.txt"
+    plan.write_text(f"# a comment\necho a >> {out}\n\necho b >> {out}\nexit 3\necho c >> {out}\n")
+    proc = run_queue(plan, tmp_path / "logs", "--lanes", "2")
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 1
+    assert sorted(out.read_text().split()) == ["a", "b", "c"]
+    assert "failed: line 5 (exit 3): exit 3" in stderr
+    assert sorted(p.name for p in (tmp_path / "logs").iterdir()) == [
+        "line2.log", "line4.log", "line5.log", "line6.log"]
+
+
+def test_sigterm_reaches_each_running_command_and_the_queue_waits(tmp_path: Path) -> None:
+    # Each command traps SIGTERM like a training run: it writes its "checkpoint", then exits.
+    plan = tmp_path / "plan.txt"
+    lines = [f"trap 'sleep 1; echo saved > {tmp_path}/ck{i}; exit 143' TERM; "
+             f"touch {tmp_path}/up{i}; while true; do sleep 0.1; done" for i in range(3)]
+    plan.write_text("\n".join(lines) + "\n")
+    proc = run_queue(plan, tmp_path / "logs", "--lanes", "2")
+    deadline = time.time() + 30
+    while not ((tmp_path / "up0").exists() and (tmp_path / "up1").exists()):
+        assert time.time() < deadline, "the two lanes did not start"
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)
+    stdout, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 143
+    # Both running commands finished their handler before the queue exited; the third
+    # never started.
+    assert (tmp_path / "ck0").read_text() == "saved\n" == (tmp_path / "ck1").read_text()
+    assert not (tmp_path / "up2").exists()
+    assert "1 command(s) not started" in stdout
+
+
+def test_dry_run_lists_the_plan_and_bad_lanes_are_one_error(tmp_path: Path) -> None:
+    plan = tmp_path / "plan.txt"
+    plan.write_text("# nothing\necho x\n")
+    dry = subprocess.run([sys.executable, str(SCRIPT), str(plan), "--dry-run"],
+                         capture_output=True, text=True, check=True)
+    assert dry.stdout.split() == ["2", "echo", "x"]
+    bad = subprocess.run([sys.executable, str(SCRIPT), str(plan), "--lanes", "0"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "--lanes must be at least 1, got 0" in bad.stderr
