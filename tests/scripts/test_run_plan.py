@@ -1,4 +1,4 @@
-"""benchmarks/queue.py: a plan of commands on N lanes; a stop signal reaches every command.
+"""benchmarks/run_plan.py: a plan of commands on N lanes; a stop signal reaches every command.
 
 What the next session's resume depends on is that each running command gets SIGTERM (so a
 training run checkpoints) and that the queue waits for it before exiting."""
@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-SCRIPT = ROOT / "benchmarks" / "queue.py"
+SCRIPT = ROOT / "benchmarks" / "run_plan.py"
 
 
 def run_queue(plan: Path, log_dir: Path, *extra: str) -> subprocess.Popen[str]:
@@ -25,7 +25,7 @@ def test_every_command_runs_on_two_lanes_and_a_failure_is_reported(tmp_path: Pat
     plan = tmp_path / "plan.txt"
     plan.write_text(f"# a comment\necho a >> {out}\n\necho b >> {out}\nexit 3\necho c >> {out}\n")
     proc = run_queue(plan, tmp_path / "logs", "--lanes", "2")
-    stdout, stderr = proc.communicate(timeout=60)
+    _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 1
     assert sorted(out.read_text().split()) == ["a", "b", "c"]
     assert "failed: line 5 (exit 3): exit 3" in stderr
@@ -63,3 +63,11 @@ def test_dry_run_lists_the_plan_and_bad_lanes_are_one_error(tmp_path: Path) -> N
     bad = subprocess.run([sys.executable, str(SCRIPT), str(plan), "--lanes", "0"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "--lanes must be at least 1, got 0" in bad.stderr
+
+
+def test_no_benchmark_script_shadows_a_standard_library_module() -> None:
+    # `python benchmarks/x.py` puts benchmarks/ first on sys.path, so a benchmarks/queue.py
+    # (this script's first name) hid the stdlib's queue from every other benchmark.
+    names = {p.stem for p in (ROOT / "benchmarks").glob("*.py")} | {
+        p.stem for p in (ROOT / "scripts").glob("*.py")}
+    assert not names & set(sys.stdlib_module_names)

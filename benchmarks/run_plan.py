@@ -1,9 +1,9 @@
 """Run a plan of long benchmark commands on N lanes (one per core), continuing where the last
 session stopped.
 
-    nohup python benchmarks/queue.py benchmarks/plan.txt --lanes 2 > queue.log 2>&1 &
-    python benchmarks/queue.py benchmarks/plan.txt --dry-run     # the plan, nothing run
-    kill -TERM <queue pid>                                       # before a session ends
+    nohup python benchmarks/run_plan.py benchmarks/plan.txt --lanes 2 > run_plan.log 2>&1 &
+    python benchmarks/run_plan.py benchmarks/plan.txt --dry-run     # the plan, nothing run
+    kill -TERM <run_plan pid>                                       # before a session ends
 
 The plan is one shell command per line (a line starting with ``#`` is a comment), in
 priority order. Each lane
@@ -47,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("plan", type=Path)
     p.add_argument("--lanes", type=int, default=2, help="commands at a time (one per core)")
-    p.add_argument("--log-dir", type=Path, default=ROOT / "runs" / "queue")
+    p.add_argument("--log-dir", type=Path, default=ROOT / "runs" / "plan")
     p.add_argument("--dry-run", action="store_true", help="print the plan and exit")
     args = p.parse_args(argv)
     if args.lanes < 1:
