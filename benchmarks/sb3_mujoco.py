@@ -24,7 +24,8 @@ evaluation?" is answered side by side on this machine.
 
 Each seed's result is written to ``benchmarks/results/<name>_sb3/<algo>_seed<k>.json`` as it
 finishes and ``<name>_sb3.md`` is rewritten (next to drlzoo's ``<name>.md``); seeds whose
-JSON exists are skipped (resumable).
+JSON exists are skipped, and a seed cut off between evaluations continues from its last one
+(model, VecNormalize statistics and curve saved under ``runs/sb3/``; see ``run``).
 SB3 is a dev/benchmark dependency only; drlzoo itself never imports it.
 """
 
@@ -32,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import statistics
 import sys
 import time
@@ -41,8 +43,9 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks.common import evaluate_sb3, git_commit, machine
 
-RESULTS = Path(__file__).resolve().parent / "results"
-TUNED = Path(__file__).resolve().parent.parent / "configs" / "tuned"
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "benchmarks" / "results"
+TUNED = ROOT / "configs" / "tuned"
 ALGOS = ("a2c", "ppo")
 
 # drlzoo's algo keys -> SB3's constructor arguments (same meaning, SB3's name).
@@ -97,7 +100,15 @@ def sb3_kwargs(algo: str, env: str) -> tuple[dict[str, Any], dict[str, Any], int
     return kwargs, norm, int(cfg.get("num_envs", 1))
 
 
-def run(algo: str, env: str, seed: int, steps: int, eval_every: int, episodes: int) -> dict:
+def run(algo: str, env: str, seed: int, steps: int, eval_every: int, episodes: int,
+        partial: Path) -> dict:
+    """One seed of SB3's ``algo`` on ``<env>-v5``, evaluated every ``eval_every`` steps.
+
+    At each evaluation the model, the VecNormalize statistics and the curve so far are saved
+    in ``partial`` (each file written whole, then renamed), and a seed that was cut off
+    continues from there: SB3 saves no RNG or env state, so a continued seed is a new
+    segment (its envs reseeded with ``seed + 1000 * segment``, a fresh episode), not the
+    uninterrupted run's exact continuation; the record counts its ``segments``."""
     import gymnasium as gym
     import torch
     from stable_baselines3 import A2C, PPO
@@ -107,15 +118,42 @@ def run(algo: str, env: str, seed: int, steps: int, eval_every: int, episodes: i
 
     torch.set_num_threads(1)
     kwargs, norm, n_envs = sb3_kwargs(algo, env)
-    env_id = f"{env}-v5"
-    venv = VecNormalize(make_vec_env(env_id, n_envs=n_envs, seed=seed), **norm)
+    env_id, cls = f"{env}-v5", {"a2c": A2C, "ppo": PPO}[algo]
+    progress_file = partial / "progress.json"
+    progress = json.loads(progress_file.read_text()) if progress_file.exists() else None
+    segment = 0 if progress is None else progress["segments"]
+    train_env = make_vec_env(env_id, n_envs=n_envs, seed=seed + 1000 * segment)
+    if progress is None:
+        venv = VecNormalize(train_env, **norm)
+        model = cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=0, **kwargs)
+        evals: list[tuple[int, float]] = []
+        train_before = 0.0
+    else:
+        venv = VecNormalize.load(str(partial / "vecnormalize.pkl"), train_env)
+        model = cls.load(partial / "model.zip", env=venv, device="cpu")
+        model.set_random_seed(seed + 1000 * segment)
+        evals = [(int(s), float(v)) for s, v in progress["evals"]]
+        train_before = progress["train_s"]
+        print(f"  {algo} seed {seed}: continuing at step {model.num_timesteps} "
+              f"(segment {segment + 1})", flush=True)
     eval_env = gym.make(env_id)
-    evals: list[tuple[int, float]] = []
+    eval_env.reset(seed=seed + 10_000 + segment)  # later evaluations continue its RNG
+    t = time.perf_counter()
 
     def evaluate(model: Any) -> float:
         # normalize_obs uses the training statistics without updating them (frozen).
-        return evaluate_sb3(model, eval_env, episodes, seed + 10_000 if not evals else None,
-                            venv.normalize_obs)
+        return evaluate_sb3(model, eval_env, episodes, None, venv.normalize_obs)
+
+    def save(model: Any) -> None:
+        partial.mkdir(parents=True, exist_ok=True)
+        model.save(partial / "model.tmp.zip")
+        (partial / "model.tmp.zip").replace(partial / "model.zip")
+        venv.save(str(partial / "vecnormalize.tmp.pkl"))
+        (partial / "vecnormalize.tmp.pkl").replace(partial / "vecnormalize.pkl")
+        tmp = partial / "progress.tmp.json"  # last: it names only files already complete
+        tmp.write_text(json.dumps({"segments": segment + 1, "evals": evals,
+                                   "train_s": train_before + time.perf_counter() - t}))
+        tmp.replace(progress_file)
 
     class Every(BaseCallback):
         def _on_step(self) -> bool:
@@ -125,17 +163,17 @@ def run(algo: str, env: str, seed: int, steps: int, eval_every: int, episodes: i
                 evals.append((self.num_timesteps, evaluate(self.model)))
                 print(f"  {algo} seed {seed} step {self.num_timesteps}: {evals[-1][1]:.1f}",
                       flush=True)
+                save(self.model)
             return True
 
-    cls = {"a2c": A2C, "ppo": PPO}[algo]
-    model = cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=0, **kwargs)
-    t = time.perf_counter()
-    model.learn(total_timesteps=steps, callback=Every())
-    train_s = time.perf_counter() - t  # learn(), periodic evaluations included
+    model.learn(total_timesteps=steps - model.num_timesteps, callback=Every(),
+                reset_num_timesteps=progress is None)
+    train_s = train_before + time.perf_counter() - t  # learn(), evaluations included
     evals.append((steps, evaluate(model)))
     return {"seed": seed, "evals": evals, "final_eval_return_mean": evals[-1][1],
             "best_eval_return_mean": max(v for _, v in evals),
-            "wall_s": round(time.perf_counter() - t, 1), "train_s": round(train_s, 1),
+            "wall_s": round(train_s, 1), "train_s": round(train_s, 1),
+            "segments": segment + 1,
             "sb3_kwargs": {k: repr(v) for k, v in {**kwargs, **norm, "n_envs": n_envs}.items()}}
 
 
@@ -168,7 +206,7 @@ def write_report(name: str, env: str, steps: int, out_dir: Path) -> Path:
         std = statistics.stdev(finals) if len(finals) > 1 else 0.0
         lines += ["", f"Final eval over {len(finals)} seed(s): "
                   f"**{statistics.mean(finals):.1f} ± {std:.1f}** (± = std over seeds)."]
-    path = RESULTS / f"{name}_sb3.md"
+    path = out_dir.parent / f"{name}_sb3.md"
     path.write_text("\n".join(lines) + "\n")
     return path
 
@@ -183,6 +221,9 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=10)
     ap.add_argument("--name", default=None,
                     help="results name (default <env>_<steps/1000>k_onpolicy, 1M: _1m_)")
+    ap.add_argument("--results-dir", type=Path, default=RESULTS)
+    ap.add_argument("--runs-dir", type=Path, default=ROOT / "runs" / "sb3",
+                    help="where a seed in progress keeps its last evaluation's state")
     args = ap.parse_args()
     try:
         sb3_kwargs(args.algo, args.env)  # a bad pair fails here, before any run
@@ -190,7 +231,7 @@ def main() -> None:
         ap.error(str(e))
     tag = "1m" if args.steps == 1_000_000 else f"{args.steps // 1000}k"
     name = args.name or f"{args.env.lower()}_{tag}_onpolicy"
-    out_dir = RESULTS / f"{name}_sb3"  # not <name>/: returns.py reads every JSON there
+    out_dir = args.results_dir / f"{name}_sb3"  # not <name>/: returns.py reads its JSONs
     out_dir.mkdir(parents=True, exist_ok=True)
     for seed in args.seeds:
         path = out_dir / f"{args.algo}_seed{seed}.json"
@@ -198,13 +239,16 @@ def main() -> None:
             print(f"{args.algo} seed {seed}: done already ({path})")
             continue
         commit = git_commit()
-        rec = run(args.algo, args.env, seed, args.steps, args.eval_every, args.episodes)
+        partial = args.runs_dir / name / f"{args.algo}_seed{seed}"  # git-ignored runs/
+        rec = run(args.algo, args.env, seed, args.steps, args.eval_every, args.episodes,
+                  partial)
         rec.update(algo=args.algo, env=f"{args.env}-v5", steps=args.steps,
                    episodes=args.episodes, eval_every=args.eval_every, commit=commit,
                    machine=machine(), finished=time.strftime("%Y-%m-%d %H:%M:%S"))
         tmp = path.with_suffix(".json.tmp")  # a cut write leaves no half JSON behind
         tmp.write_text(json.dumps(rec, indent=1) + "\n")
         tmp.replace(path)
+        shutil.rmtree(partial, ignore_errors=True)
         report = write_report(name, args.env, args.steps, out_dir)
         print(f"{args.algo} seed {seed}: final {rec['final_eval_return_mean']:.1f} "
               f"({rec['wall_s'] / 60:.1f} min); report {report}", flush=True)

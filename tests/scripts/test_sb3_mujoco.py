@@ -76,3 +76,33 @@ def test_sb3_builds_the_translated_hopper_model() -> None:
     hidden = [m.out_features for m in model.policy.mlp_extractor.policy_net
               if hasattr(m, "out_features")]
     assert hidden == [256, 256]
+
+
+def test_a_seed_cut_between_evaluations_continues_from_the_last_one(tmp_path: Path) -> None:
+    pytest.importorskip("stable_baselines3")
+    import json
+    import signal
+    import subprocess
+    import time
+
+    cmd = [sys.executable, str(ROOT / "benchmarks" / "sb3_mujoco.py"), "--algo", "ppo",
+           "--env", "Hopper", "--seeds", "0", "--steps", "2048", "--eval-every", "1024",
+           "--episodes", "1", "--name", "cut", "--results-dir", str(tmp_path / "results"),
+           "--runs-dir", str(tmp_path / "runs")]
+    progress = tmp_path / "runs" / "cut" / "ppo_seed0" / "progress.json"
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while not progress.exists():
+        assert proc.poll() is None and time.time() < deadline, "no evaluation was saved"
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)  # a cut with no warning, between two evaluations
+    proc.wait()
+    saved = json.loads(progress.read_text())
+    assert saved["segments"] == 1 and saved["evals"][0][0] == 1024
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True, timeout=300)
+    assert "continuing at step 1024 (segment 2)" in out.stdout
+    rec = json.loads((tmp_path / "results" / "cut_sb3" / "ppo_seed0.json").read_text())
+    assert rec["segments"] == 2
+    assert [s for s, _ in rec["evals"]] == [1024, 2048]
+    assert not progress.parent.exists()  # the finished seed leaves no state behind
+    assert "SB3 PPO" in (tmp_path / "results" / "cut_sb3.md").read_text()
