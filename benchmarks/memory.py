@@ -136,6 +136,8 @@ def main() -> None:
             print(f"{lr} seed {s}: final eval {sm['final_eval_return_mean']:.1f} "
                   f"({sm['wall_time_s'] / 60:.1f} min, {sm['sps']:.1f} steps/s)", flush=True)
             print(f"report: {write_report(name, argv)}", flush=True)
+    if not todo:  # every run done already: the report is rewritten from the JSONs
+        print(f"report: {write_report(name, argv)}", flush=True)
 
 
 if __name__ == "__main__":
