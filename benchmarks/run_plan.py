@@ -74,12 +74,13 @@ def main(argv: list[str] | None = None) -> int:
     while (pending or running) and not stopping:
         while pending and len(running) < args.lanes:
             number, command = pending.pop(0)
-            log = (args.log_dir / f"line{number}.log").open("ab")
-            log.write(f"\n# {time.strftime('%Y-%m-%d %H:%M:%S')} $ {command}\n".encode())
-            log.flush()
-            # A process group per command: the stop signal reaches every process it starts.
-            proc = subprocess.Popen(["bash", "-c", command], cwd=ROOT, stdout=log,
-                                    stderr=subprocess.STDOUT, start_new_session=True)
+            # The child keeps its own copy of the log's descriptor; ours closes at once.
+            with (args.log_dir / f"line{number}.log").open("ab") as log:
+                log.write(f"\n# {time.strftime('%Y-%m-%d %H:%M:%S')} $ {command}\n".encode())
+                log.flush()
+                # A process group per command: the stop signal reaches all it starts.
+                proc = subprocess.Popen(["bash", "-c", command], cwd=ROOT, stdout=log,
+                                        stderr=subprocess.STDOUT, start_new_session=True)
             running[proc] = (number, command)
             print(f"{time.strftime('%H:%M:%S')} start line {number}: {command}", flush=True)
         time.sleep(1.0)

@@ -172,7 +172,9 @@ def run(algo: str, env: str, seed: int, steps: int, eval_every: int, episodes: i
     evals.append((steps, evaluate(model)))
     return {"seed": seed, "evals": evals, "final_eval_return_mean": evals[-1][1],
             "best_eval_return_mean": max(v for _, v in evals),
-            "wall_s": round(train_s, 1), "train_s": round(train_s, 1),
+            # wall_s adds the final evaluation to learn()'s time, as before segments existed.
+            "wall_s": round(train_before + time.perf_counter() - t, 1),
+            "train_s": round(train_s, 1),
             "segments": segment + 1,
             "sb3_kwargs": {k: repr(v) for k, v in {**kwargs, **norm, "n_envs": n_envs}.items()}}
 

@@ -135,11 +135,11 @@ class RolloutActor:
 
     @torch.no_grad()
     def act(self, obs: Tensor, deterministic: bool = False) -> Tensor:
+        obs = self.normalize(obs)
         if deterministic:
-            out: Tensor = self.policy.greedy(self.normalize(obs))
+            out: Tensor = self.policy.greedy(obs)
             return out
-        dist = self.policy.distribution(self.normalize(obs))
-        sampled: Tensor = self.policy.sample(dist, self.generator)
+        sampled: Tensor = self.policy.sample(self.policy.distribution(obs), self.generator)
         return sampled
 
     @torch.inference_mode()
