@@ -223,6 +223,37 @@ def load_records(out_dir: Path) -> dict[str, list[dict]]:
     return runs
 
 
+def steps_to(curve: list[tuple[int, float]], target: float) -> int | None:
+    """The first evaluation step whose mean return reaches ``target`` (None: never)."""
+    return next((s for s, v in curve if v >= target), None)
+
+
+def learner_row(learner: str, recs: list[dict], target: float) -> str:
+    """One report row for a learner's seeds (``load_records``' records): how many seeds,
+    the final evaluation mean ± std and per seed, how many seeds reached ``target`` and at
+    which step each first did, and the wall time per seed."""
+    if not recs:
+        return f"| {learner} | 0 | — | — | — | — |"
+    import statistics
+
+    finals = [r["summary"]["final_eval_return_mean"] for r in recs]
+    spread = statistics.stdev(finals) if len(finals) > 1 else 0.0
+    per_seed = ", ".join(f"{r['summary']['seed']}: {f:.0f}"
+                         for r, f in zip(recs, finals, strict=True))
+    reached = [steps_to(r["eval_curve"], target) for r in recs]
+    reach = ", ".join(f"{r['summary']['seed']}: {s if s is not None else 'never'}"
+                      for r, s in zip(recs, reached, strict=True))
+    walls = ", ".join(f"{r['summary']['wall_time_s'] / 60:.0f} min" for r in recs)
+    n_reached = sum(s is not None for s in reached)
+    return (f"| {learner} | {len(recs)} | {statistics.mean(finals):.1f} ± {spread:.1f} "
+            f"| {per_seed} | {n_reached}/{len(recs)} ({reach}) | {walls} |")
+
+
+LEARNER_HEADER = ("| learner | seeds | final eval, mean ± std | per seed | seeds that reached "
+                  "{target:g} (first step, per seed) | wall time per seed |\n"
+                  "|---|---|---|---|---|---|")
+
+
 def plot_median_curves(runs: dict[str, list[dict]], learners: list[str], title: str,
                        path: Path, hline: float | None = None) -> Path:
     """Eval return against env steps, one colour per learner: each seed thin, the median

@@ -24,13 +24,19 @@ benchmark.
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from benchmarks.common import load_records, plot_median_curves, provenance_lines, train_and_record
+from benchmarks.common import (
+    LEARNER_HEADER,
+    learner_row,
+    load_records,
+    plot_median_curves,
+    provenance_lines,
+    train_and_record,
+)
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -50,11 +56,6 @@ ENVS: dict[str, tuple[int, float]] = {
 }
 
 
-def steps_to(curve: list[tuple[int, float]], target: float) -> int | None:
-    """The first evaluation step whose mean return reaches ``target`` (None: never)."""
-    return next((s for s, v in curve if v >= target), None)
-
-
 def write_report(name: str, env: str, target: float, argv: list[str]) -> Path:
     runs = load_records(RESULTS / name)
     lines = [
@@ -65,25 +66,9 @@ def write_report(name: str, env: str, target: float, argv: list[str]) -> Path:
         f"seeds. Steps to {target:g}: the first evaluation at or above it, per seed "
         "(never: not within the budget).",
         "",
-        f"| learner | seeds | final eval, mean ± std | per seed | steps to {target:g}, per seed "
-        "| wall time per seed |",
-        "|---|---|---|---|---|---|",
+        *LEARNER_HEADER.format(target=target).splitlines(),
     ]
-    for learner in LEARNERS:
-        recs = runs.get(learner, [])
-        if not recs:
-            lines.append(f"| {learner} | 0 | — | — | — | — |")
-            continue
-        finals = [r["summary"]["final_eval_return_mean"] for r in recs]
-        spread = statistics.stdev(finals) if len(finals) > 1 else 0.0
-        per_seed = ", ".join(f"{r['summary']['seed']}: {f:.0f}"
-                             for r, f in zip(recs, finals, strict=True))
-        reach = ", ".join(
-            f"{r['summary']['seed']}: {s if (s := steps_to(r['eval_curve'], target)) else 'never'}"
-            for r in recs)
-        walls = ", ".join(f"{r['summary']['wall_time_s'] / 60:.0f} min" for r in recs)
-        lines.append(f"| {learner} | {len(recs)} | {statistics.mean(finals):.1f} ± "
-                     f"{spread:.1f} | {per_seed} | {reach} | {walls} |")
+    lines += [learner_row(learner, runs.get(learner, []), target) for learner in LEARNERS]
     png = plot_median_curves(runs, list(LEARNERS), f"{env}: NAF, NAF + imagination, DDPG",
                              RESULTS / f"{name}.png", hline=target)
     lines += ["", f"![eval curves]({png.name})", "",

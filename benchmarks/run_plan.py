@@ -13,6 +13,11 @@ The queue keeps no state of its own: every benchmark script it runs is resumable
 running the same plan again next session continues it, and a finished command costs a few
 seconds to confirm.
 
+The plan file is read again each time a lane is free, so a line added, moved or removed
+while the queue runs takes effect without stopping the commands already running: the lane
+takes the first command of the current file that this queue has not started yet (a command
+is known by its text). A file that cannot be read then leaves the last plan read in force.
+
 SIGTERM or SIGINT to the queue is passed on as SIGTERM to every running command's process
 group, so each training run writes its checkpoint and marks itself interrupted, which is
 what lets the next session resume it rather than restart it; the queue then waits for them
@@ -68,12 +73,20 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGTERM, stop)
     signal.signal(signal.SIGINT, stop)
-    pending = list(plan)
+    started: set[str] = set()
+
+    def pending() -> list[tuple[int, str]]:
+        nonlocal plan
+        with contextlib.suppress(OSError, UnicodeDecodeError):  # mid-edit: keep the last plan
+            plan = read_plan(args.plan)
+        return [(n, c) for n, c in plan if c not in started]
+
     running: dict[subprocess.Popen[bytes], tuple[int, str]] = {}
     failed: list[str] = []
-    while (pending or running) and not stopping:
-        while pending and len(running) < args.lanes:
-            number, command = pending.pop(0)
+    while (running or pending()) and not stopping:
+        while len(running) < args.lanes and (todo := pending()):
+            number, command = todo[0]
+            started.add(command)
             # The child keeps its own copy of the log's descriptor; ours closes at once.
             with (args.log_dir / f"line{number}.log").open("ab") as log:
                 log.write(f"\n# {time.strftime('%Y-%m-%d %H:%M:%S')} $ {command}\n".encode())
@@ -98,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
             proc.wait()
             print(f"{time.strftime('%H:%M:%S')} line {number} stopped (exit {proc.returncode})",
                   flush=True)
-        print(f"stopped by signal {stopping[0]}; {len(pending)} command(s) not started",
+        print(f"stopped by signal {stopping[0]}; {len(pending())} command(s) not started",
               flush=True)
         return 130 if stopping[0] == signal.SIGINT else 143
     for line in failed:

@@ -54,6 +54,27 @@ def test_sigterm_reaches_each_running_command_and_the_queue_waits(tmp_path: Path
     assert "1 command(s) not started" in stdout
 
 
+def test_the_plan_is_read_again_when_a_lane_frees(tmp_path: Path) -> None:
+    # One lane, held by a command that waits for `go`. Meanwhile the plan is edited: the
+    # line after it removed, a new one appended. The queue must run the new plan's rest.
+    out, go = tmp_path / "out", tmp_path / "go"
+    first = f"touch {tmp_path}/up; while [ ! -e {go} ]; do sleep 0.1; done; echo a >> {out}"
+    plan = tmp_path / "plan.txt"
+    plan.write_text(f"{first}\necho removed >> {out}\n")
+    proc = run_queue(plan, tmp_path / "logs", "--lanes", "1")
+    deadline = time.time() + 30
+    while not (tmp_path / "up").exists():
+        assert time.time() < deadline, "the first command did not start"
+        time.sleep(0.1)
+    plan.write_text(f"# edited while running\n{first}\necho added >> {out}\n")
+    go.touch()
+    stdout, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 0
+    assert out.read_text().split() == ["a", "added"]
+    # The running command is known by its text, so its move to line 2 does not run it twice.
+    assert "start line 3: echo added" in stdout and stdout.count("start line") == 2
+
+
 def test_dry_run_lists_the_plan_and_bad_lanes_are_one_error(tmp_path: Path) -> None:
     plan = tmp_path / "plan.txt"
     plan.write_text("# nothing\necho x\n")
