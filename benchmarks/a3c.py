@@ -18,7 +18,9 @@ steps): ``a3c`` (2 workers, tuned/a3c_CartPole.yaml) against ``a2c`` with 2 envs
 same ``n_steps`` (5), its shipped values otherwise. One run at a time: A3C uses both cores.
 
 ``returns``: ``a3c`` with 2 workers next to ``a2c`` (its shipped values for the env, tuned/
-where they exist) at the same env-step budget, 3 seeds, one run at a time.
+where they exist) at the same env-step budget, 3 seeds, one run at a time. A run cut by a
+stop signal continues from its checkpoint when the command is run again (``scaling`` and
+``solve`` restart it: their figure is wall-clock).
 
 Each run's summary and eval curve go to ``benchmarks/results/a3c_<mode>_<env>/`` as JSON
 when it finishes, and ``<name>.md`` is rewritten; runs whose JSON exists are skipped.
@@ -113,7 +115,10 @@ def runs(args: argparse.Namespace, mode: str, env: str) -> Path:
             rec = train_and_record(
                 [*overrides, f"env={env}", f"seed={seed}", f"total_steps={steps}", *extra],
                 args.runs_root / name / learner / f"seed{seed}", record, workers=1,
-                continue_cut=False)  # a wall-clock figure must be one uninterrupted run
+                # A wall-clock figure must be one uninterrupted run; a return at a step
+                # budget may continue a run cut at a session's end (for A3C not bitwise:
+                # its workers are asynchronous; the record says "resumed").
+                continue_cut=mode == "returns")
             sm = rec["summary"]
             print(f"{learner} seed {seed}: {sm['steps_done']} steps, final eval "
                   f"{sm['final_eval_return_mean']:.1f}, {sm['wall_time_s']:.0f} s", flush=True)
@@ -131,7 +136,11 @@ def write_report(name: str, mode: str, env: str, steps: int) -> Path:
         "is in its JSON",
         *[f"- Machine: {m}" for m in sorted({r["machine"] for r in records})],
         f"- drlzoo commits: {', '.join(sorted({r['commit'] for r in records})) or '—'}; one "
-        "run at a time",
+        "run of this benchmark at a time (other jobs may have shared the cores: "
+        "benchmarks/README.md says which)",
+        *([f"- Continued after a cut: {', '.join(resumed)}"]
+          if (resumed := [f"{r['summary']['algo']} seed {r['summary']['seed']}"
+                          for r in records if r.get("resumed")]) else []),
         "- Learners: " + "; ".join(f"`{k}`: `{' '.join(v)}`" for k, v in LEARNERS.items()),
         "",
     ]
