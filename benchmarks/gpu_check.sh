@@ -9,8 +9,10 @@
 #   gpu.txt          nvidia-smi and the torch/CUDA versions
 #   pytest_gpu.log   the suite's GPU-marked tests (tests/gpu) on device=cuda
 #   gpu_speed.json   TD3 and SAC on HalfCheetah-v5 with device=cuda, eager (256-256, batch
-#                    256, one update per step after 1,000 random steps): the median training
-#                    rate after the warm-up. A compiled / CUDA-graph variant is not built yet.
+#                    256, one update per step after 1,000 random steps), each with
+#                    precision=fp32 and precision=bf16 (bf16 autocast, fp32 weights): the
+#                    median training rate after the warm-up. A compiled / CUDA-graph variant
+#                    is not built yet.
 #   atari_cost.md    rainbow_lite on Pong with device=cuda (benchmarks/atari.py cost)
 # The GPU image runs Python 3.12: the wheels are fetched for it, whatever runs here.
 # A logic check without a GPU: GPU_CHECK_DEVICE=cpu SKIP_WHEELS=1 GPU_CHECK_STEPS=3000 \
@@ -55,24 +57,26 @@ import json, statistics, subprocess, sys, tempfile
 from pathlib import Path
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 out, device, steps, rows = Path(sys.argv[1]), sys.argv[2], int(sys.argv[3]), {}
-for algo in ("td3", "sac"):
-    run = Path(tempfile.mkdtemp()) / algo
+for algo, precision in [(a, p) for a in ("td3", "sac") for p in ("fp32", "bf16")]:
+    name = algo if precision == "fp32" else f"{algo}_{precision}"
+    run = Path(tempfile.mkdtemp()) / name
     cmd = [sys.executable, "-m", "drlzoo.train", f"algo={algo}", "env=HalfCheetah", "~tuned",
-           f"device={device}", f"total_steps={steps}", "algo.learning_starts=1000",
+           f"device={device}", f"precision={precision}", f"total_steps={steps}",
+           "algo.learning_starts=1000",
            "algo.hidden_sizes=[256,256]", "algo.batch_size=256", "eval.every=0",
            "eval.episodes=1", "checkpoint.every=0", "checkpoint.buffer=false",
            "log.progress=false", f"hydra.run.dir={run}"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
-        rows[algo] = {"error": proc.stderr[-2000:]}
+        rows[name] = {"error": proc.stderr[-2000:]}
         continue
     acc = EventAccumulator(str(run), size_guidance={"scalars": 0})
     acc.Reload()
     rates = [e.value for e in acc.Scalars("perf/sps") if e.step > 2000] or \
         [e.value for e in acc.Scalars("perf/sps")]  # a short check run: all of it
-    rows[algo] = {"steady_sps": statistics.median(rates), "per_1000": rates,
+    rows[name] = {"steady_sps": statistics.median(rates), "per_1000": rates,
                   "command": " ".join(cmd[1:])}
-    print(algo, rows[algo]["steady_sps"], flush=True)
+    print(name, rows[name]["steady_sps"], flush=True)
 (out / "gpu_speed.json").write_text(json.dumps(rows, indent=1) + "\n")
 EOF
     python3 benchmarks/atari.py cost --device "$DEVICE" --steps 5000 --results "$OUT" \

@@ -13,6 +13,7 @@ seed: 0                 # seeds torch, numpy, python, the envs, the sampler and 
 total_steps: 1000000    # environment steps
 device: auto            # auto (cuda if available) | cpu | cuda | cuda:<n>
 threads: auto           # torch intra-op threads: auto (= 1, see runs.lifecycle.torch_threads) or N
+precision: fp32        # fp32 | bf16: updates under bf16 autocast, fp32 weights (pays with native bf16 only)
 eval:
   every: 5000           # env steps between deterministic evaluations (TD3 paper: 5000)
   episodes: 10          # episodes per evaluation (TD3 paper: 10)

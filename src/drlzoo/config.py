@@ -18,6 +18,9 @@ from omegaconf import MISSING
 
 from drlzoo.errors import ConfigError
 
+# ``precision=``: what the updates compute in (drlzoo/ops/precision.py).
+PRECISIONS = ("fp32", "bf16")
+
 
 @dataclass
 class EnvConfig:
@@ -125,6 +128,7 @@ class TrainConfig:
     total_steps: int = 1_000_000
     device: str = "auto"  # auto | cpu | cuda | cuda:<n>
     threads: Any = "auto"  # torch intra-op threads: auto (torch's default) or a positive int
+    precision: str = "fp32"  # fp32 | bf16: the updates under bf16 autocast (ops/precision.py)
     eval: EvalConfig = field(default_factory=EvalConfig)
     checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
     log: LogConfig = field(default_factory=LogConfig)
@@ -192,6 +196,9 @@ def validate(cfg: TrainConfig) -> None:
     threads = cfg.threads
     if threads != "auto" and not (isinstance(threads, int) and threads > 0):
         raise ConfigError(f"threads must be 'auto' or a positive integer, got {threads!r}")
+    if cfg.precision not in PRECISIONS:
+        raise ConfigError(f"precision must be one of {', '.join(PRECISIONS)}; "
+                          f"got {cfg.precision!r}")
     if not re.fullmatch(r"auto|cpu|cuda(:\d+)?|mps", str(cfg.device)):
         raise ConfigError(
             f"device must be one of auto, cpu, cuda, cuda:<n>, mps; got {cfg.device!r}"

@@ -49,6 +49,7 @@ CASES = [
     (["env.imports=['']"], "env.imports: '' is not a module name (e.g. my_pkg.envs)"),
     (["threads=0"], "threads must be 'auto' or a positive integer, got 0"),
     (["device=gpu"], "device must be one of auto, cpu, cuda, cuda:<n>, mps; got 'gpu'"),
+    (["precision=fp16"], "precision must be one of fp32, bf16; got 'fp16'"),
     (["resume=somewhere"], "resume=somewhere: no such run dir"),
     (["algo=dqn", "env=CartPole", "algo.n_step=0"], "algo.n_step must be > 0, got 0"),
     (["algo.policy_delay=0"], "algo.policy_delay must be > 0, got 0"),

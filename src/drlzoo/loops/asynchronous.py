@@ -82,6 +82,7 @@ from drlzoo.errors import DrlzooError, NonFiniteError, RunFailedError
 from drlzoo.loops.common import LoopBase, LoopState, MetricMeans, check_finite
 from drlzoo.loops.evaluation import obs_tensor
 from drlzoo.loops.on_policy import crossed
+from drlzoo.ops.precision import update_autocast
 from drlzoo.protocols import AsyncAgent, HogwildAgent, OnPolicyAgent
 from drlzoo.runs.control import CHECKPOINT_SIGNAL, STOP_SIGNALS, RunControl
 from drlzoo.runs.logger import RunLogger
@@ -250,7 +251,8 @@ def _work(index: int, seed: int, sh: _Shared, conn: Connection) -> None:
                 continue
             agent.sync()
             ended = collect_with_returns(agent, w, rollout, algo)
-            update_metrics = agent.update(rollout.get())
+            with update_autocast(cfg.precision, CPU):
+                update_metrics = agent.update(rollout.get())
             progress[mine + STEPS] += rollout.pos  # counted once applied (module docstring)
             progress[mine + UPDATES] += 1
             step, updates = sh.global_steps()

@@ -22,6 +22,7 @@ import gymnasium as gym
 from drlzoo.envs import make_env
 from drlzoo.loops.common import LoopBase, LoopState, MetricMeans, check_finite
 from drlzoo.loops.evaluation import obs_tensor
+from drlzoo.ops.precision import update_autocast
 from drlzoo.protocols import OffPolicyAgent, RecurrentActor, ReplayStorage
 
 __all__ = ["LoopState", "MetricMeans", "OffPolicyLoop", "check_finite"]
@@ -135,7 +136,8 @@ class OffPolicyLoop(LoopBase):
             ):
                 for _ in range(algo.gradient_steps):
                     batch = buffer.sample(algo.batch_size)
-                    update_metrics = agent.update(batch)
+                    with update_autocast(cfg.precision, self.device):
+                        update_metrics = agent.update(batch)
                     s.updates += 1
                     # Before the priorities: a NaN TD error must never reach the sum tree.
                     check_finite(update_metrics, s.step, s.updates)

@@ -32,6 +32,7 @@ from drlzoo.envs.make import make_vector_env
 from drlzoo.errors import ConfigError
 from drlzoo.loops.common import LoopBase, LoopState, check_finite
 from drlzoo.nets.normalize import RewardScaler
+from drlzoo.ops.precision import update_autocast
 from drlzoo.protocols import OnPolicyAgent
 from drlzoo.runs.control import RunControl
 from drlzoo.runs.logger import RunLogger
@@ -193,7 +194,8 @@ class OnPolicyLoop(LoopBase):
             # so a resumed run repeats them exactly; the fraction after this rollout, as SB3.
             # (Every on-policy agent has it through RolloutActor; OnPolicyAgent lacks it.)
             self.agent.set_progress(s.step / cfg.total_steps)
-            update_metrics = self.agent.update(self.storage.get())
+            with update_autocast(cfg.precision, self.device):
+                update_metrics = self.agent.update(self.storage.get())
             s.updates += 1
             check_finite(update_metrics, s.step, s.updates)
             self.metrics.add(update_metrics)

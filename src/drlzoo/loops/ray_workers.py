@@ -70,6 +70,7 @@ from drlzoo.loops.asynchronous import (
     worker_seed,
 )
 from drlzoo.loops.common import check_finite
+from drlzoo.ops.precision import update_autocast
 
 if TYPE_CHECKING:
     from drlzoo.loops.asynchronous import AsyncLoop
@@ -186,7 +187,7 @@ class RayWorker:
         # (tests/robust/faulty_env.py) see the same on both backends.
         multiprocessing.current_process().name = f"a3c-worker-{index}"
         torch.set_num_threads(1)  # as a worker process: more would fight over the cores
-        self.algo = cfg.algo
+        self.algo, self.precision = cfg.algo, cfg.precision
         self.env = make_env(cfg.env, seed)
         space, actions = self.env.observation_space, self.env.action_space
         self.agent = agent_cls(self.algo, space, actions, CPU, seed)
@@ -198,7 +199,8 @@ class RayWorker:
         """Steps 1-4 of Algorithm S3 at ``weights``: the gradient of one rollout."""
         self.agent.load_weights(weights)
         ended = collect_with_returns(self.agent, self.w, self.rollout, self.algo)
-        gradient, metrics = self.agent.gradient(self.rollout.get())
+        with update_autocast(self.precision, CPU):
+            gradient, metrics = self.agent.gradient(self.rollout.get())
         return gradient, self.rollout.pos, ended, {k: float(v) for k, v in metrics.items()}
 
 

@@ -27,6 +27,7 @@ from drlzoo.config import TrainConfig, eval_env_config, validate
 from drlzoo.envs import make_env
 from drlzoo.errors import ConfigError, DrlzooError, NonFiniteError, RunFailedError
 from drlzoo.loops.common import LoopBase
+from drlzoo.ops.precision import describe
 from drlzoo.protocols import Agent
 from drlzoo.registry import build_agent, load_train_config, spec_of
 from drlzoo.runs.checkpoint import (
@@ -232,6 +233,7 @@ def _start(cfg: DictConfig, tc: TrainConfig, container: dict[str, Any],
         else:
             log.info("training %s on %s for %d steps -> %s", tc.algo.name, tc.env.id,
                      tc.total_steps, run_dir)
+        log.log(*describe(tc.precision, device))
         return _run(tc, container, loop, logger, control, tracking)
     finally:
         env.close()
