@@ -82,6 +82,8 @@ def test_the_frame_store_rebuilds_the_same_stacks_on_the_device() -> None:
     ("sac", "Pendulum", ["algo.learning_starts=200"]),
     ("dqn", "CartPole", ["algo.learning_starts=200"]),
     ("ppo", "CartPole", ["algo.n_steps=64", "algo.batch_size=64", "algo.num_envs=2"]),
+    # bf16 autocast where it is native (CUDA 8.0+): the updates under it, the weights fp32.
+    ("td3", "Pendulum", ["algo.learning_starts=200", "precision=bf16"]),
 ])
 def test_a_run_on_the_device_trains_and_loads_on_the_cpu(algo: str, env: str, extra: list[str],
                                                          tmp_path: Path) -> None:
@@ -95,6 +97,9 @@ def test_a_run_on_the_device_trains_and_loads_on_the_cpu(algo: str, env: str, ex
     assert proc.returncode == 0, proc.stderr[-3000:]
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["steps_done"] >= 1000
+    if "precision=bf16" in extra:  # the log names what ran and whether it is native
+        log = (run_dir / "train.log").read_text()
+        assert "precision bf16" in log or "precision=bf16 on" in log, log[-2000:]
     policy = drlzoo.load(run_dir, checkpoint="last", device="cpu")
     obs, _ = policy.env().reset(seed=0)
     action = policy.predict(obs)

@@ -9,9 +9,9 @@ weights is an fp32 step computed from bf16 products. Acting and evaluation stay 
 It pays only where the hardware multiplies bf16 natively: AMX or AVX512-BF16 on a CPU, CUDA
 compute capability 8.0 and up (A100, H100). Elsewhere oneDNN converts every operand and the
 update is slower than fp32, so ``fp32`` is the default everywhere, and the run's log says
-whether this machine has native bf16 (``describe``). Issue 18 asks that bf16 become a default
-only where HalfCheetah returns stay within noise of fp32's; no such machine has measured it
-yet (README, "Speed").
+whether this machine has native bf16 (``describe``). bf16 is to become a default only where
+HalfCheetah returns are shown within noise of fp32's, and no machine with native bf16 has
+measured that yet (README, *Update levers*).
 """
 
 from __future__ import annotations
