@@ -196,6 +196,22 @@ def train_and_record(overrides: list[str], run_dir: Path, record: Path, workers:
     return result
 
 
+def run_all(jobs: list[tuple[str, Callable[[], dict]]], workers: int,
+            report: Callable[[], Path]) -> None:
+    """Runs ``jobs`` (a label and a call returning ``train_and_record``'s record each) on
+    ``workers`` threads; as each finishes, prints its final evaluation, wall time and rate,
+    and rewrites the benchmark's report with ``report()``."""
+    from concurrent.futures import ThreadPoolExecutor, as_completed
+
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(call): label for label, call in jobs}
+        for fut in as_completed(futures):
+            sm = fut.result()["summary"]
+            print(f"{futures[fut]}: final eval {sm['final_eval_return_mean']:.1f} "
+                  f"({sm['wall_time_s'] / 60:.1f} min, {sm['sps']:.1f} steps/s)", flush=True)
+            print(f"report: {report()}", flush=True)
+
+
 def provenance_lines(script: str, argv: list[str], runs: dict[str, list[dict]]) -> list[str]:
     """The report lines every multi-run benchmark starts with: the latest command, the
     machines and the commits of its runs (``load_records``' records), and the load caveat."""

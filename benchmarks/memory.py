@@ -25,11 +25,17 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from functools import partial
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from benchmarks.common import load_records, plot_median_curves, provenance_lines, train_and_record
+from benchmarks.common import (
+    load_records,
+    plot_median_curves,
+    provenance_lines,
+    run_all,
+    train_and_record,
+)
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -127,15 +133,9 @@ def main() -> None:
     todo = [(lr, s) for lr in args.learners for s in args.seeds
             if not (out_dir / f"{lr}_seed{s}.json").exists()]
     print(f"{len(todo)} runs to do, results in {out_dir}", flush=True)
-    with ThreadPoolExecutor(max_workers=args.workers) as pool:
-        futures = {pool.submit(run_one, lr, s, args.steps, args.runs_root / name, out_dir,
-                               args.workers, args.extra): (lr, s) for lr, s in todo}
-        for fut in as_completed(futures):
-            lr, s = futures[fut]
-            sm = fut.result()["summary"]
-            print(f"{lr} seed {s}: final eval {sm['final_eval_return_mean']:.1f} "
-                  f"({sm['wall_time_s'] / 60:.1f} min, {sm['sps']:.1f} steps/s)", flush=True)
-            print(f"report: {write_report(name, argv)}", flush=True)
+    run_all([(f"{lr} seed {s}", partial(run_one, lr, s, args.steps, args.runs_root / name,
+                                         out_dir, args.workers, args.extra))
+             for lr, s in todo], args.workers, lambda: write_report(name, argv))
     if not todo:  # every run done already: the report is rewritten from the JSONs
         print(f"report: {write_report(name, argv)}", flush=True)
 

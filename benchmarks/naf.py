@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from functools import partial
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -35,6 +35,7 @@ from benchmarks.common import (
     load_records,
     plot_median_curves,
     provenance_lines,
+    run_all,
     train_and_record,
 )
 
@@ -107,16 +108,8 @@ def main() -> None:
         return train_and_record(overrides, args.runs_root / name / learner / f"seed{seed}",
                                 out_dir / f"{learner}_seed{seed}.json", args.workers)
 
-    with ThreadPoolExecutor(max_workers=args.workers) as pool:
-        futures = {pool.submit(run, lr, s): (lr, s) for lr, s in todo}
-        for fut in as_completed(futures):
-            lr, s = futures[fut]
-            sm = fut.result()["summary"]
-            print(f"{lr} seed {s}: final eval {sm['final_eval_return_mean']:.1f} "
-                  f"({sm['wall_time_s'] / 60:.1f} min)", flush=True)
-            print(f"report: {write_report(name, args.env, ENVS[args.env][1], argv)}",
-                  flush=True)
-
+    run_all([(f"{lr} seed {s}", partial(run, lr, s)) for lr, s in todo], args.workers,
+            lambda: write_report(name, args.env, ENVS[args.env][1], argv))
 
 if __name__ == "__main__":
     main()

@@ -15,12 +15,12 @@ import argparse
 import json
 import statistics
 import sys
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from functools import partial
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks.common import train_and_record
+from benchmarks.common import run_all, train_and_record
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -120,18 +120,9 @@ def main() -> None:
             if not (out_dir / f"{a}_seed{s}.json").exists()]
     print(f"{len(todo)} runs to do, results in {out_dir}", flush=True)
     write_report(name, args, argv)
-    with ThreadPoolExecutor(max_workers=args.workers) as pool:
-        futures = {pool.submit(run_one, a, args.env, s, args.steps, args.runs_root,
-                               args.overrides, out_dir, args.workers): (a, s)
-                   for a, s in todo}
-        for fut in as_completed(futures):
-            a, s = futures[fut]
-            rec = fut.result()
-            sm = rec["summary"]
-            print(f"{a} seed {s}: final eval {sm['final_eval_return_mean']:.1f} "
-                  f"({sm['wall_time_s'] / 60:.1f} min, {sm['sps']:.1f} steps/s)", flush=True)
-            print(f"report: {write_report(name, args, argv)}", flush=True)
-
+    run_all([(f"{a} seed {s}", partial(run_one, a, args.env, s, args.steps, args.runs_root,
+                                        args.overrides, out_dir, args.workers))
+             for a, s in todo], args.workers, lambda: write_report(name, args, argv))
 
 if __name__ == "__main__":
     main()

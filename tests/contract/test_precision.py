@@ -38,8 +38,8 @@ def overrides(algo: str, precision: str) -> list[str]:
         extra += SMALL["drqn"]
     else:
         extra.append("algo.hidden_sizes=[16,16]")
-    if algo in ("a2c", "trpo", "ppo"):
-        extra += SMALL["rollout"] if algo != "a2c" else []
+    if algo in ("trpo", "ppo"):  # 2048-step rollouts by default; A2C's are 5 steps
+        extra += SMALL["rollout"]
     extra += SMALL.get(algo, [])
     return [f"algo={algo}", f"env={ENV.get(algo, 'Pendulum')}", "total_steps=300", "seed=0",
             "threads=1", "log.progress=false", "eval.every=0", "eval.episodes=1",
