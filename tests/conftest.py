@@ -8,7 +8,7 @@ import pytest
 import torch
 from hydra import compose, initialize_config_module
 from hydra.core.global_hydra import GlobalHydra
-from omegaconf import DictConfig
+from omegaconf import DictConfig, open_dict, read_write
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -28,8 +28,14 @@ def compose_config(*overrides: str) -> DictConfig:
         full = compose(config_name="config", overrides=list(overrides),
                        return_hydra_config=True)
         again = retuned_overrides(full, full.hydra.runtime.choices, overrides)
-        return compose(config_name="config", overrides=list(overrides) if again is None
-                       else again)
+        if again is not None:
+            return compose(config_name="config", overrides=again)
+    # The group's own tuned file was right: the task's config is this one without the
+    # ``hydra`` node, as ``hydra.main`` hands it to the task (one composition, not two:
+    # half of what most tests that compose spend).
+    with read_write(full), open_dict(full):
+        del full["hydra"]
+    return full
 
 
 def train_config(*overrides: str) -> TrainConfig:

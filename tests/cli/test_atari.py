@@ -1,13 +1,12 @@
 """Atari smoke tests: 5,000 steps of DQN on Pong through the CLI run, log and checkpoint;
 DRQN on FlickeringPong and A2C, A3C, TRPO and PPO on Pong train and evaluate; the Atari env
-configs' evaluation protocol."""
+configs' evaluation protocol. The commands run in forks of the test process
+(``tests/forked.py``): the same ``main`` as ``python -m``, without its seconds of imports."""
 
 from __future__ import annotations
 
 import json
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -15,6 +14,7 @@ import torch
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from tests.conftest import train_config
+from tests.forked import run_main
 
 pytest.importorskip("ale_py", reason="needs the [atari] extra")
 
@@ -40,13 +40,10 @@ def test_dqn_on_pong_runs_logs_and_checkpoints(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
     # Small buffer and warm-up so that learning happens within the 2,000 steps (251 updates
     # of the Nature CNN: about 30 s on one core).
-    proc = subprocess.run(
-        [sys.executable, "-m", "drlzoo.train", "algo=dqn", "env=Pong", "total_steps=2000",
-         "algo.buffer_size=10000", "algo.learning_starts=1000", "eval.every=0",
-         "eval.episodes=1", "checkpoint.every=1000", "log.every=500", "threads=1",
-         "log.progress=false", f"hydra.run.dir={run_dir}"],
-        capture_output=True, text=True, timeout=600,
-    )
+    proc = run_main("drlzoo.train", "algo=dqn", "env=Pong", "total_steps=2000",
+                    "algo.buffer_size=10000", "algo.learning_starts=1000", "eval.every=0",
+                    "eval.episodes=1", "checkpoint.every=1000", "log.every=500", "threads=1",
+                    "log.progress=false", f"hydra.run.dir={run_dir}", timeout=600)
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["steps_done"] == 2000
@@ -68,8 +65,7 @@ def test_dqn_on_pong_runs_logs_and_checkpoints(tmp_path: Path) -> None:
     frames = ckpt["buffer"]["frames"]
     assert frames.dtype == torch.uint8 and frames.shape[1:] == (84, 84)  # one frame per slot
 
-    out = subprocess.run([sys.executable, "-m", "drlzoo.evaluate", f"run={run_dir}",
-                          "episodes=1"], capture_output=True, text=True, timeout=300)
+    out = run_main("drlzoo.evaluate", f"run={run_dir}", "episodes=1", timeout=300)
     assert out.returncode == 0, out.stderr
     # The run's evaluation is epsilon-greedy (eval.epsilon=0.05) once drlzoo.evaluate uses it.
     assert re.search(r"over 1 (deterministic|epsilon-greedy .*) episodes", out.stdout), out.stdout
@@ -79,13 +75,13 @@ def test_drqn_on_flickering_pong_trains_and_evaluates(tmp_path: Path) -> None:
     """The frame path of DRQN through the CLI: single flickering frames in the frame store,
     windows through the Nature CNN and the LSTM, an evaluation, a checkpoint."""
     run_dir = tmp_path / "run"
-    cmd = [sys.executable, "-m", "drlzoo.train", "algo=drqn", "env=FlickeringPong",
+    cmd = ["algo=drqn", "env=FlickeringPong",
            "total_steps=600", "algo.learning_starts=300", "algo.buffer_size=2000",
            "algo.batch_size=4", "algo.seq_len=4", "algo.recurrent_hidden=32",
            "algo.stored_state=true", "algo.burn_in=1", "eval.every=300", "eval.episodes=1",
            "eval.max_episode_steps=100", "threads=1", "log.progress=false",
            f"hydra.run.dir={run_dir}"]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    proc = run_main("drlzoo.train", *cmd, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["steps_done"] == 600
@@ -109,11 +105,11 @@ def test_on_policy_algorithms_on_pong_train_and_evaluate(algo: str, extra: list[
     in the rollout store, raw game scores logged, an evaluation, best.pt and drlzoo.evaluate.
     Training games are cut at 100 agent steps so that whole games end within the run."""
     run_dir = tmp_path / "run"
-    cmd = [sys.executable, "-m", "drlzoo.train", f"algo={algo}", "env=Pong", "total_steps=320",
+    cmd = [f"algo={algo}", "env=Pong", "total_steps=320",
            "env.max_episode_steps=100", "eval.every=160", "eval.episodes=1",
            "eval.max_episode_steps=100", "log.every=64", "threads=1", "log.progress=false",
            f"hydra.run.dir={run_dir}", *extra]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    proc = run_main("drlzoo.train", *cmd, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["steps_done"] >= 320
@@ -128,7 +124,6 @@ def test_on_policy_algorithms_on_pong_train_and_evaluate(algo: str, extra: list[
     assert conv.shape == (32, 4, 8, 8)  # the Nature CNN's first layer
     if algo != "trpo":  # one torso for policy and value
         assert torch.equal(conv, state["agent"]["value"]["v.0.1.weight"])
-    out = subprocess.run([sys.executable, "-m", "drlzoo.evaluate", f"run={run_dir}",
-                          "checkpoint=best", "episodes=1"],
-                         capture_output=True, text=True, timeout=300)
+    out = run_main("drlzoo.evaluate", f"run={run_dir}", "checkpoint=best", "episodes=1",
+                   timeout=300)
     assert out.returncode == 0, out.stderr[-3000:]

@@ -11,6 +11,7 @@ import gymnasium as gym
 import pytest
 
 from drlzoo.registry import ALGOS
+from tests.forked import run_main
 
 VALID_ALGOS = ", ".join(sorted(ALGOS))
 
@@ -75,10 +76,9 @@ CASES = [
 
 
 def run_cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "drlzoo.train", *args], capture_output=True, text=True,
-        cwd=cwd, timeout=120,
-    )
+    """``python -m drlzoo.train *args``, in a fork of this process (``tests/forked.py``);
+    ``test_a_fresh_interpreter_prints_the_same_line`` checks a real one."""
+    return run_main("drlzoo.train", *args, cwd=cwd)
 
 
 def error_lines(proc: subprocess.CompletedProcess[str]) -> list[str]:
@@ -96,6 +96,22 @@ def test_bad_input_gives_one_clear_error(overrides, expected, tmp_path: Path) ->
     assert error_lines(proc) == [f"drlzoo: error: {expected}"]
     assert proc.returncode == 2
     assert not run_dir.exists(), "a refused run leaves no run dir behind"
+
+
+@pytest.mark.parametrize("overrides,expected", [
+    case for case in CASES if case[0] in (["algo=foo"], ["algo.batch_sz=1"], ["env=CartPole"])
+], ids=lambda c: str(c))
+def test_a_fresh_interpreter_prints_the_same_line(overrides, expected, tmp_path: Path) -> None:
+    """The bad-input cases run in forks; three of them (a group choice, a key, an env that
+    the algorithm cannot handle) through a real ``python -m drlzoo.train`` as a user types
+    it, and the fork answers the same, to the byte."""
+    args = [*overrides, f"hydra.run.dir={tmp_path / 'run'}", "log.progress=false"]
+    proc = subprocess.run([sys.executable, "-m", "drlzoo.train", *args], capture_output=True,
+                          text=True, cwd=tmp_path, timeout=120)
+    assert error_lines(proc) == [f"drlzoo: error: {expected}"] and proc.returncode == 2
+    forked = run_cli(*args, cwd=tmp_path)
+    assert (forked.returncode, forked.stdout, forked.stderr) == (
+        proc.returncode, proc.stdout, proc.stderr)
 
 
 def test_a_run_dir_that_is_a_file_is_refused(tmp_path: Path) -> None:
@@ -132,7 +148,6 @@ def test_evaluate_bad_input(tmp_path: Path) -> None:
         ([f"run={tmp_path}", "episodez=3"], "unknown key 'episodez'; did you mean `episodes`?"),
         ([f"run={tmp_path}", "episodes=0"], "episodes must be a positive integer"),
     ]:
-        proc = subprocess.run([sys.executable, "-m", "drlzoo.evaluate", *args],
-                              capture_output=True, text=True, timeout=120)
+        proc = run_main("drlzoo.evaluate", *args)
         assert proc.returncode == 2
         assert expected in proc.stderr and "Traceback" not in proc.stderr, proc.stderr

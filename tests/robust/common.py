@@ -14,6 +14,8 @@ from typing import Any
 import torch
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
+from tests.forked import run_main
+
 # SAC on Pendulum with small nets: seconds per run, but every moving part a resume must
 # restore is there (warm-up, replay, three optimizers, alpha, every RNG, evaluation).
 SMALL_SAC = [
@@ -22,6 +24,7 @@ SMALL_SAC = [
     "log.every=250", "threads=1", "log.progress=false",
 ]
 TRAIN = [sys.executable, "-m", "drlzoo.train"]
+EVALUATE = [sys.executable, "-m", "drlzoo.evaluate"]
 FAULT = [sys.executable, "-m", "tests.robust.fault_runner"]
 REPO = Path(__file__).resolve().parents[2]
 
@@ -30,6 +33,15 @@ def run(
     cmd: list[str], cwd: Path, timeout: float = 300, **kw: Any
 ) -> subprocess.CompletedProcess[str]:
     return subprocess.run(cmd, capture_output=True, text=True, cwd=cwd, timeout=timeout, **kw)
+
+
+def cli(cmd: list[str], cwd: Path, timeout: float = 300,
+        preexec_fn: Callable[[], None] | None = None) -> subprocess.CompletedProcess[str]:
+    """``run`` for ``[python, "-m", "drlzoo.<tool>", *args]`` (``TRAIN``, ``EVALUATE``), in a
+    fork of the test process (``tests/forked.py``): what the command prints and its exit
+    status, without the seconds of a fresh interpreter's imports."""
+    assert cmd[:2] == [sys.executable, "-m"], cmd
+    return run_main(cmd[2], *cmd[3:], cwd=cwd, timeout=timeout, preexec_fn=preexec_fn)
 
 
 def start(cmd: list[str], cwd: Path, env: dict[str, str] | None = None) -> subprocess.Popen[str]:

@@ -17,9 +17,8 @@ import pytest
 import torch
 
 from drlzoo.runs.checkpoint import first_nonfinite
-from tests.robust.common import FAULT, REPO, SMALL_SAC, TRAIN, load, run
+from tests.robust.common import EVALUATE, FAULT, REPO, SMALL_SAC, TRAIN, cli, load, run
 
-EVALUATE = [TRAIN[0], "-m", "drlzoo.evaluate"]
 SHORT = [a for a in SMALL_SAC if not a.startswith("total_steps")] + ["total_steps=1000"]
 
 
@@ -27,7 +26,7 @@ SHORT = [a for a in SMALL_SAC if not a.startswith("total_steps")] + ["total_step
 def good_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A finished 1000-step run with its checkpoint."""
     run_dir = tmp_path_factory.mktemp("good") / "run"
-    proc = run([*TRAIN, *SHORT, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    proc = cli([*TRAIN, *SHORT, f"hydra.run.dir={run_dir}"], cwd=REPO)
     assert proc.returncode == 0, proc.stderr
     return run_dir
 
@@ -53,13 +52,13 @@ def one_error(proc: subprocess.CompletedProcess[str], expected: str, code: int =
 
 
 def resume(run_dir: Path, *extra: str, **kw: object) -> subprocess.CompletedProcess[str]:
-    return run([*TRAIN, f"resume={run_dir}", *extra], cwd=run_dir.parent, **kw)  # type: ignore[arg-type]
+    return cli([*TRAIN, f"resume={run_dir}", *extra], cwd=run_dir.parent, **kw)  # type: ignore[arg-type]
 
 
 def test_missing_checkpoint(tmp_path: Path) -> None:
     (tmp_path / "empty").mkdir()
     one_error(resume(tmp_path / "empty"), "no checkpoint at")
-    one_error(run([*EVALUATE, f"run={tmp_path / 'empty'}"], cwd=tmp_path), "no checkpoint at")
+    one_error(cli([*EVALUATE, f"run={tmp_path / 'empty'}"], cwd=tmp_path), "no checkpoint at")
 
 
 def test_truncated_checkpoint(run_dir: Path) -> None:
@@ -67,8 +66,8 @@ def test_truncated_checkpoint(run_dir: Path) -> None:
     ckpt(run_dir).write_bytes(data[: len(data) // 2])
     expected = "is truncated or not a checkpoint"
     one_error(resume(run_dir), expected)
-    one_error(run([*TRAIN, *SHORT, f"hydra.run.dir={run_dir}"], cwd=REPO), expected)
-    one_error(run([*EVALUATE, f"run={run_dir}"], cwd=REPO), expected)
+    one_error(cli([*TRAIN, *SHORT, f"hydra.run.dir={run_dir}"], cwd=REPO), expected)
+    one_error(cli([*EVALUATE, f"run={run_dir}"], cwd=REPO), expected)
 
 
 def test_corrupted_checkpoint(run_dir: Path) -> None:
@@ -86,7 +85,7 @@ def test_corrupted_checkpoint(run_dir: Path) -> None:
     data[middle : middle + 64] = bytes(b ^ 0xFF for b in data[middle : middle + 64])
     ckpt(run_dir).write_bytes(bytes(data))
     one_error(resume(run_dir), "is corrupted: checksum mismatch in entry")
-    one_error(run([*EVALUATE, f"run={run_dir}"], cwd=REPO), "is corrupted")
+    one_error(cli([*EVALUATE, f"run={run_dir}"], cwd=REPO), "is corrupted")
 
 
 @pytest.mark.parametrize("override,asked", [
@@ -96,7 +95,7 @@ def test_corrupted_checkpoint(run_dir: Path) -> None:
 def test_checkpoint_from_another_algo_or_env(run_dir: Path, override: str, asked: str) -> None:
     before = ckpt(run_dir).read_bytes()
     args = [a for a in SHORT if not a.startswith(override.split("=")[0] + "=")]
-    same_dir = run([*TRAIN, *args, override, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    same_dir = cli([*TRAIN, *args, override, f"hydra.run.dir={run_dir}"], cwd=REPO)
     line = one_error(same_dir, asked)
     assert "holds a run of algo=sac env=Pendulum-v1" in line
     one_error(resume(run_dir, override), asked)
@@ -104,7 +103,7 @@ def test_checkpoint_from_another_algo_or_env(run_dir: Path, override: str, asked
 
 
 def test_changed_config_is_refused_naming_the_keys(run_dir: Path) -> None:
-    proc = run([*TRAIN, *SHORT, "algo.gamma=0.9", "seed=3", f"hydra.run.dir={run_dir}"],
+    proc = cli([*TRAIN, *SHORT, "algo.gamma=0.9", "seed=3", f"hydra.run.dir={run_dir}"],
                cwd=REPO)
     line = one_error(proc, "the config differs from the run in")
     assert "algo.gamma: 0.99 -> 0.9" in line and "seed: 0 -> 3" in line
@@ -127,7 +126,9 @@ def test_run_dir_that_is_not_writable(run_dir: Path) -> None:
         d.chmod(0o555)
     try:
         preexec = _drop_dac_override if os.geteuid() == 0 else None
-        proc = resume(run_dir, "total_steps=2000", preexec_fn=preexec)
+        # A real process, not a fork: the dropped capabilities take effect at its exec.
+        proc = run([*TRAIN, f"resume={run_dir}", "total_steps=2000"], cwd=run_dir.parent,
+                   preexec_fn=preexec)
     finally:
         for d in (run_dir, run_dir / "checkpoints"):
             d.chmod(0o755)
@@ -194,9 +195,9 @@ def test_a_checkpoint_carrying_a_pickled_object_is_refused(run_dir: Path, tmp_pa
     marker = tmp_path / "pwned"
     torch.save({**state, "agent": _CreatesFile(marker)}, ckpt(run_dir))
     expected = "refusing to load"
-    one_error(run([*TRAIN, *SHORT, f"hydra.run.dir={run_dir}"], cwd=REPO), expected)
+    one_error(cli([*TRAIN, *SHORT, f"hydra.run.dir={run_dir}"], cwd=REPO), expected)
     one_error(resume(run_dir, "total_steps=2000"), expected)
-    one_error(run([*EVALUATE, f"run={run_dir}"], cwd=REPO), expected)
+    one_error(cli([*EVALUATE, f"run={run_dir}"], cwd=REPO), expected)
     assert not marker.exists()
 
 
