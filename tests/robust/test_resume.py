@@ -2,7 +2,9 @@
 
 A run resumed from any checkpoint must repeat the uninterrupted run exactly: the final
 checkpoints (networks, optimizers, alpha, buffer, counters, every RNG) are compared bitwise,
-so nothing that a resume should restore can be silently reset.
+so nothing that a resume should restore can be silently reset. The interrupted runs are real
+processes (signals, SIGKILL); the uninterrupted references and the resumed continuations run in
+forks of the test process (``common.cli``), so each comparison also holds across the two.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from tests.robust.common import (
     SMALL_SAC,
     TRAIN,
     assert_same,
+    cli,
     load,
     run,
     scalars,
@@ -40,7 +43,7 @@ RESUME_LINE = re.compile(
 @pytest.fixture(scope="module")
 def uninterrupted(tmp_path_factory: pytest.TempPathFactory) -> Path:
     tmp = tmp_path_factory.mktemp("uninterrupted")
-    proc = run([*TRAIN, *SMALL_SAC, f"hydra.run.dir={tmp / 'run'}"], cwd=REPO)
+    proc = cli([*TRAIN, *SMALL_SAC, f"hydra.run.dir={tmp / 'run'}"], cwd=REPO)
     assert proc.returncode == 0, proc.stderr
     return tmp / "run"
 
@@ -55,7 +58,7 @@ def resume_and_compare(run_dir: Path, reference: Path, killed_at: int) -> None:
     lost_from = load(run_dir)["loop"]["counters"]["step"] if (
         run_dir / "checkpoints" / "last.pt").exists() else 0
     assert killed_at - lost_from <= 1000, "more than checkpoint.every steps lost"
-    proc = run([*TRAIN, *SMALL_SAC, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    proc = cli([*TRAIN, *SMALL_SAC, f"hydra.run.dir={run_dir}"], cwd=REPO)
     assert proc.returncode == 0, proc.stderr
     log = (run_dir / "train.log").read_text()
     if lost_from:
@@ -130,7 +133,7 @@ def test_sigterm_checkpoints_and_exits_quickly_and_resume_matches(
     assert ckpt["loop"]["counters"]["step"] == summary["steps_done"] >= 1250
     # A SIGTERM checkpoint is an episode boundary like any other, so the resumed run is
     # reproducible, but not the uninterrupted run: that one has no boundary here.
-    proc2 = run([*TRAIN, *SMALL_SAC, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    proc2 = cli([*TRAIN, *SMALL_SAC, f"hydra.run.dir={run_dir}"], cwd=REPO)
     assert proc2.returncode == 0, proc2.stderr
     steps = [s for s, _ in scalars(run_dir, "eval/return_mean")]
     assert steps == sorted(set(steps)) and steps[-1] == 3000
@@ -158,7 +161,7 @@ def killed_and_resumed(tmp_path: Path, args: list[str], kill_at: int,
     checkpoints must be equal bitwise and the TensorBoard curves ``tags`` the same. Returns
     the checkpoint the killed process left, for the caller's checks on what it held."""
     reference = tmp_path / "reference"
-    proc = run([*TRAIN, *args, f"hydra.run.dir={reference}"], cwd=REPO)
+    proc = cli([*TRAIN, *args, f"hydra.run.dir={reference}"], cwd=REPO)
     assert proc.returncode == 0, proc.stderr
     run_dir = tmp_path / "run"
     killed = start([*TRAIN, *args, f"hydra.run.dir={run_dir}"], cwd=REPO)
@@ -166,7 +169,7 @@ def killed_and_resumed(tmp_path: Path, args: list[str], kill_at: int,
     killed.send_signal(signal.SIGKILL)
     killed.wait(timeout=30)
     state = load(run_dir)
-    again = run([*TRAIN, *args, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    again = cli([*TRAIN, *args, f"hydra.run.dir={run_dir}"], cwd=REPO)
     assert again.returncode == 0, again.stderr
     assert_same(load(run_dir), load(reference))
     for tag in tags:
@@ -280,7 +283,7 @@ def test_a_stop_signal_checkpoints_before_a_due_evaluation(tmp_path: Path) -> No
     assert evaluated == [250, 500, 750]  # not 1000: the stop came first
     assert load(run_dir)["loop"]["counters"]["eval_pending"] is True
     args = [*SMALL_SAC, "algo.learning_starts=2000", "eval.episodes=40", "total_steps=1500"]
-    proc = run([*TRAIN, *args, f"hydra.run.dir={run_dir}"], cwd=REPO)
+    proc = cli([*TRAIN, *args, f"hydra.run.dir={run_dir}"], cwd=REPO)
     assert proc.returncode == 0, proc.stderr
     steps = [s for s, _ in scalars(run_dir, "eval/return_mean")]
     assert steps == [250, 500, 750, 1000, 1250, 1500]
