@@ -4,11 +4,12 @@ A fresh ``python -m drlzoo.train`` spends seconds importing torch, Hydra and the
 before it answers a bad override (~3 s idle on the 2-core CI machine, most of a bad-input
 test). A fork of the test process, which has them imported already, answers in a fraction
 of that. The child runs the same ``main()`` that ``python -m`` runs, with its own argv,
-working dir, environment, stdout and stderr, and ends with that ``main``'s exit status, so
-the parent sees what a shell would: ``run_main`` returns a ``subprocess.CompletedProcess``.
+working dir, stdout and stderr, and ends with that ``main``'s exit status, so the parent
+sees what a shell would: ``run_main`` returns a ``subprocess.CompletedProcess``.
 
-What a fork does not exercise is the interpreter start itself (``-m``, the imports); the
-tests of that (``--help``, the console scripts, whole training runs) keep ``subprocess``.
+What a fork does not exercise is the process itself: the interpreter start (``-m``, the
+imports), signals sent to it, capabilities dropped at an exec. The tests of those keep
+``subprocess`` (``tests/README.md`` lists which).
 """
 
 from __future__ import annotations
@@ -21,15 +22,14 @@ import sys
 import tempfile
 import time
 import traceback
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from hydra.core.global_hydra import GlobalHydra
 
 
 def _child(module: str, args: Sequence[str], cwd: Path | str | None,
-           env: Mapping[str, str] | None, preexec_fn: Callable[[], None] | None,
-           out: int, err: int) -> int:
+           preexec_fn: Callable[[], None] | None, out: int, err: int) -> int:
     """In the forked child: become ``python -m module *args`` and return its exit status."""
     os.dup2(out, 1)
     os.dup2(err, 2)
@@ -37,15 +37,11 @@ def _child(module: str, args: Sequence[str], cwd: Path | str | None,
     sys.stdout = open(1, "w", closefd=False)  # noqa: SIM115 (closed by os._exit)
     sys.stderr = open(2, "w", closefd=False)  # noqa: SIM115
     # Signals as a fresh interpreter has them (pytest or xdist may have changed them).
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, signal.default_int_handler if sig == signal.SIGINT
-                      else signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if cwd is not None:
         os.chdir(cwd)
     sys.path.insert(0, os.getcwd())  # as ``python -m`` puts the working dir first
-    if env is not None:
-        os.environ.clear()
-        os.environ.update(env)
     if preexec_fn is not None:
         preexec_fn()
     GlobalHydra.instance().clear()  # a test's compose may have left Hydra initialised
@@ -65,10 +61,9 @@ def _child(module: str, args: Sequence[str], cwd: Path | str | None,
 
 
 def run_main(module: str, *args: str, cwd: Path | str | None = None, timeout: float = 120,
-             env: Mapping[str, str] | None = None,
              preexec_fn: Callable[[], None] | None = None) -> subprocess.CompletedProcess[str]:
     """``subprocess.run([python, "-m", module, *args], capture_output=True, text=True, cwd=,
-    timeout=, env=, preexec_fn=)``, in a fork of this process; ``module`` must have a
+    timeout=, preexec_fn=)``, in a fork of this process; ``module`` must have a
     ``main()`` that reads ``sys.argv``."""
     cmd = [sys.executable, "-m", module, *args]
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
@@ -78,7 +73,7 @@ def run_main(module: str, *args: str, cwd: Path | str | None = None, timeout: fl
         if pid == 0:  # pragma: no cover (the child's exit status is what is tested)
             code = 1
             try:
-                code = _child(module, args, cwd, env, preexec_fn, out.fileno(), err.fileno())
+                code = _child(module, args, cwd, preexec_fn, out.fileno(), err.fileno())
             finally:
                 sys.stdout.flush()
                 sys.stderr.flush()
