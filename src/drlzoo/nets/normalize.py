@@ -9,6 +9,9 @@ an evaluation (which never calls ``update``) sees them frozen. A loaded policy
 
 from __future__ import annotations
 
+from typing import Any
+
+import numpy as np
 import torch
 from torch import Tensor, nn
 
@@ -31,13 +34,36 @@ class RunningMeanStd(nn.Module):
         """Merge the moments of a batch ``x`` of shape ``(batch, *shape)`` (unless frozen)."""
         if self.frozen:
             return
-        x = x.to(torch.float64).reshape(-1, *self.mean.shape)
-        b_mean, b_var, b_count = x.mean(dim=0), x.var(dim=0, unbiased=False), x.shape[0]
-        delta, total = b_mean - self.mean, self.count + b_count
-        self.mean += delta * b_count / total
-        m2 = self.var * self.count + b_var * b_count + delta.pow(2) * self.count * b_count / total
-        self.var.copy_(m2 / total)
-        self.count.copy_(total)
+        if self.mean.device.type != "cpu":
+            x = x.to(torch.float64).reshape(-1, *self.mean.shape)
+            _merge(self.mean, self.var, self.count, x.mean(dim=0),
+                   x.var(dim=0, unbiased=False), x.shape[0])
+            return
+        # On the CPU the same float64 operations run in the same order on NumPy views of the
+        # buffers, so the statistics are bit for bit those of the tensor path above. The
+        # batches are one env step or one vector-env row of a few floats, where torch's
+        # dispatch of each of the dozen operations costs more than the arithmetic: 0.5 ms
+        # per DRQN step on the EPYC, 8% of a CartPoleNoVel run.
+        xn = x.detach().cpu().numpy().astype(np.float64).reshape(-1, *self.mean.shape)
+        b_mean: Any
+        b_var: Any
+        if xn.shape[0] == 1:  # one sample's moments, exactly as torch's mean and var give them
+            b_mean, b_var = xn[0], 0.0
+        else:  # torch's reductions, whose summation order NumPy's need not share
+            xt = torch.from_numpy(xn)
+            b_mean, b_var = xt.mean(dim=0).numpy(), xt.var(dim=0, unbiased=False).numpy()
+        _merge(self.mean.numpy(), self.var.numpy(), self.count.numpy(), b_mean, b_var,
+               xn.shape[0])
+
+
+def _merge(mean: Any, var: Any, count: Any, b_mean: Any, b_var: Any, b_count: int) -> None:
+    """Chan et al.'s merge of a batch's moments into ``mean``, ``var`` and ``count``, in place;
+    the arrays are the buffers or NumPy views of them (the same float64 arithmetic)."""
+    delta, total = b_mean - mean, count + b_count
+    mean += delta * b_count / total
+    m2 = var * count + b_var * b_count + delta * delta * count * b_count / total
+    var[...] = m2 / total
+    count[...] = total
 
 
 class ObsNormalizer(nn.Module):
