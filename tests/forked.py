@@ -66,6 +66,8 @@ def run_main(module: str, *args: str, cwd: Path | str | None = None, timeout: fl
     timeout=, preexec_fn=)``, in a fork of this process; ``module`` must have a
     ``main()`` that reads ``sys.argv``."""
     cmd = [sys.executable, "-m", module, *args]
+    # Imported here, once per test process, so no fork pays for the imports again.
+    importlib.import_module(module)
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         sys.stdout.flush()
         sys.stderr.flush()

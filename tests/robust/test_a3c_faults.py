@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.robust.common import REPO, TRAIN, load, run, scalars, start, wait_for
+from tests.robust.common import REPO, TRAIN, cli, load, run, scalars, start, wait_for
 from tests.robust.test_bad_input import one_error
 
 A3C = ["algo=a3c", "env=CartPole", "algo.workers=2", "algo.hidden_sizes=[16,16]",
@@ -164,7 +164,8 @@ def test_bad_a3c_settings_are_refused_before_any_worker_starts(
     overrides: str, expected: str, tmp_path: Path
 ) -> None:
     run_dir = tmp_path / "run"
-    proc = run([*TRAIN, *A3C, *overrides.split(), f"hydra.run.dir={run_dir}"], cwd=tmp_path,
+    # Refused before any worker starts, so a fork of the test process serves (no signals).
+    proc = cli([*TRAIN, *A3C, *overrides.split(), f"hydra.run.dir={run_dir}"], cwd=tmp_path,
                timeout=120)
     one_error(proc, expected)  # exit status 2, one line, no traceback
     assert not run_dir.exists(), "a refused run leaves no run dir behind"
