@@ -146,10 +146,20 @@ def register_configs() -> None:
         OmegaConf.register_new_resolver("env_name", env_short_name)
     if not OmegaConf.has_resolver("sweep_variant"):
         OmegaConf.register_new_resolver("sweep_variant", sweep_variant)
+    # Each store converts a dataclass to a structured config (0.1-0.3 s for all of them):
+    # a command composes two or three times, so only what is new since the last call is
+    # stored (an entry added to ALGOS, e.g. a plug-in's, is stored on the next call).
     cs = ConfigStore.instance()
-    cs.store(name="drlzoo_schema", node=TrainConfig)
-    for name, spec in ALGOS.items():
-        cs.store(group="schema/algo", name=name, node=spec.config)
+    wanted: dict[tuple[str | None, str], type] = {(None, "drlzoo_schema"): TrainConfig}
+    wanted.update({("schema/algo", name): spec.config for name, spec in ALGOS.items()})
+    for (group, name), node in wanted.items():
+        if _STORED.get((group, name)) is not node:
+            cs.store(group=group, name=name, node=node)
+            _STORED[(group, name)] = node
+
+
+# What register_configs has put in the ConfigStore: (group, name) -> schema dataclass.
+_STORED: dict[tuple[str | None, str], type] = {}
 
 
 def load_train_config(data: dict[str, Any]) -> TrainConfig:
