@@ -30,9 +30,10 @@ from benchmarks.common import git_commit, machine
 
 # The references were written before tuned/td3_Pendulum.yaml and tuned/a2c_CartPole.yaml
 # (SB3 rl-zoo's settings) existed: `~tuned` drops a pair's tuned file, so these runs keep
-# the algorithms' own defaults and stay comparable with the reference files.
+# the algorithms' own defaults and stay comparable with the reference files; td3_paper is
+# what algo=td3 was then (configs/algo/td3.yaml).
 RUNS: dict[str, list[str]] = {
-    "td3_Pendulum_3000": ["algo=td3", "env=Pendulum", "~tuned", "total_steps=3000",
+    "td3_Pendulum_3000": ["algo=td3_paper", "env=Pendulum", "~tuned", "total_steps=3000",
                           "algo.learning_starts=1000"],
     "dqn_CartPole_3000": ["algo=dqn", "env=CartPole", "total_steps=3000"],
     "a2c_CartPole_20000": ["algo=a2c", "env=CartPole", "~tuned", "total_steps=20000"],

@@ -8,9 +8,10 @@ Which values should ``algo=td3`` ship? Two candidates, differing in exactly the 
 TD3 author changed after the paper:
 
 - ``td3_paper``: Fujimoto et al. (2018), Sec. 6.1 and Table 3: actor and critics 400-300,
-  batch 100, Adam 1e-3 (configs/algo/td3.yaml today);
+  batch 100, Adam 1e-3 (``algo=td3``'s defaults until this comparison; now ``algo=td3_paper``);
 - ``td3_current``: the author's reference code since its update (github.com/sfujimoto/TD3,
-  ``TD3.py`` and ``main.py``): 256-256, batch 256, Adam 3e-4.
+  ``TD3.py`` and ``main.py``): 256-256, batch 256, Adam 3e-4 (``algo=td3``'s defaults since
+  this comparison: configs/algo/td3.yaml gives the results).
 
 Everything else is the same on both sides and given on the command line, so a tuned file
 (tuned/td3_Hopper.yaml) changes neither: 1,000 random-action steps first (the paper's;

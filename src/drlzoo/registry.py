@@ -74,6 +74,7 @@ def _on_policy(config: type, agent: Callable[..., Agent]) -> AlgoSpec:
 ALGOS: dict[str, AlgoSpec] = {
     "ddpg": _off_policy(DDPGConfig, DDPG, BOX),
     "td3": _off_policy(TD3Config, TD3, BOX),
+    "td3_paper": _off_policy(TD3Config, TD3, BOX),
     "sac": _off_policy(SACConfig, SAC, BOX),
     # Continuous Q-learning: one network whose greedy action is known in closed form.
     "naf": _off_policy(NAFConfig, NAF, BOX),

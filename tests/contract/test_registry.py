@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import gymnasium as gym
 import pytest
 import torch
 
@@ -22,14 +23,18 @@ from drlzoo.runs.lifecycle import build
 from tests.conftest import train_config
 
 SRC = Path(__file__).resolve().parents[2] / "src" / "drlzoo"
-ENV_FOR = {"ddpg": "Pendulum", "td3": "Pendulum", "sac": "Pendulum", "naf": "Pendulum"}
+
+
+def env_for(name: str) -> str:
+    """A small env with an action space the entry handles (Pendulum or CartPole)."""
+    return "CartPole" if gym.spaces.Discrete in ALGOS[name].action_spaces else "Pendulum"
 
 
 @pytest.mark.parametrize("name", sorted(ALGOS))
 def test_every_algorithm_builds_from_its_registry_entry(name: str) -> None:
     spec = ALGOS[name]
     replay = "buffer_size" in spec.config.__dataclass_fields__
-    tc = train_config(f"algo={name}", f"env={ENV_FOR.get(name, 'CartPole')}",
+    tc = train_config(f"algo={name}", f"env={env_for(name)}",
                       *(["algo.buffer_size=100"] if replay else []))
     env, eval_env, agent, storage = build(tc, torch.device("cpu"))
     assert isinstance(tc.algo, spec.config)

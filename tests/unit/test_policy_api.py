@@ -37,6 +37,7 @@ ON = ["algo.hidden_sizes=[16,16]"]
 CASES: dict[str, tuple[str, list[str]]] = {
     "ddpg": ("Pendulum", OFF),
     "td3": ("Pendulum", OFF),
+    "td3_paper": ("Pendulum", OFF),
     "sac": ("Pendulum", OFF),
     "naf": ("Pendulum", [*OFF, "algo.gradient_steps=1"]),
     "dqn": ("CartPole", [*OFF, "algo.normalize_obs=true"]),
