@@ -154,9 +154,18 @@ def register_configs() -> None:
     wanted: dict[tuple[str | None, str], type] = {(None, "drlzoo_schema"): TrainConfig}
     wanted.update({("schema/algo", name): spec.config for name, spec in ALGOS.items()})
     for (group, name), node in wanted.items():
-        if _STORED.get((group, name)) is not node:
+        if _STORED.get((group, name)) is not node or not _in_store(cs, group, name):
             cs.store(group=group, name=name, node=node)
             _STORED[(group, name)] = node
+
+
+def _in_store(cs: ConfigStore, group: str | None, name: str) -> bool:
+    """Is ``group/name`` in the ConfigStore? (Hydra's launchers can replace its contents
+    with another process's, e.g. a sweep's parent's.)"""
+    node: Any = cs.repo
+    for part in group.split("/") if group else []:
+        node = node.get(part, {})
+    return f"{name}.yaml" in node
 
 
 # What register_configs has put in the ConfigStore: (group, name) -> schema dataclass.

@@ -70,3 +70,18 @@ def test_the_run_machinery_dispatches_on_no_algorithm_family(module: str) -> Non
     for family in ("OnPolicyConfig", "OffPolicyConfig", "ReplayBuffer", "RolloutBuffer",
                    "FrameStack", "OnPolicyLoop", "OffPolicyLoop", "agents."):
         assert family not in text, family
+
+
+def test_register_configs_stores_what_the_config_store_lacks() -> None:
+    """It skips schemas already stored (each store costs ~0.1 s), but not one the
+    ConfigStore has lost (Hydra's launchers can replace its contents)."""
+    from hydra.core.config_store import ConfigStore
+
+    from drlzoo.registry import register_configs
+
+    register_configs()
+    algos = ConfigStore.instance().repo["schema"]["algo"]
+    assert {f"{name}.yaml" for name in ALGOS} <= set(algos)
+    del algos["td3.yaml"]
+    register_configs()
+    assert "td3.yaml" in ConfigStore.instance().repo["schema"]["algo"]
