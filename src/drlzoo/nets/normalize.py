@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
 import torch
 from torch import Tensor, nn
 
@@ -44,7 +43,7 @@ class RunningMeanStd(nn.Module):
         # batches are one env step or one vector-env row of a few floats, where torch's
         # dispatch of each of the dozen operations costs more than the arithmetic: 0.5 ms
         # per DRQN step on the EPYC, 8% of a CartPoleNoVel run.
-        xn = x.detach().cpu().numpy().astype(np.float64).reshape(-1, *self.mean.shape)
+        xn = x.detach().to("cpu", torch.float64).reshape(-1, *self.mean.shape).numpy()
         b_mean: Any
         b_var: Any
         if xn.shape[0] == 1:  # one sample's moments, exactly as torch's mean and var give them

@@ -23,12 +23,13 @@ def tensor_update(rms: RunningMeanStd, x: torch.Tensor) -> None:
 
 @pytest.mark.parametrize("shape,batches", [((4,), [1]), ((4,), [8]), ((), [1]), ((), [16]),
                                            ((3, 2), [1, 5, 2])])
-def test_the_cpu_path_is_bitwise_the_tensor_formula(shape: tuple[int, ...],
-                                                    batches: list[int]) -> None:
+@pytest.mark.parametrize("dtype", [torch.float32, torch.bfloat16])
+def test_the_cpu_path_is_bitwise_the_tensor_formula(shape: tuple[int, ...], batches: list[int],
+                                                    dtype: torch.dtype) -> None:
     fast, reference = RunningMeanStd(shape), RunningMeanStd(shape)
     g = torch.Generator().manual_seed(0)
     for step in range(2000):
-        x = (torch.randn(batches[step % len(batches)], *shape, generator=g) * 3 + 1).float()
+        x = (torch.randn(batches[step % len(batches)], *shape, generator=g) * 3 + 1).to(dtype)
         fast.update(x)
         with torch.no_grad():
             tensor_update(reference, x)
