@@ -14,8 +14,9 @@
 # at the action bound) and fell from 9359 to 3433 on seed 2; the current values' worst
 # result anywhere is a near miss (Reacher -5.8 against the stated -5), and their spread over
 # seeds is far smaller on InvertedDoublePendulum (13.5 against 4707.5) and Hopper (54.2
-# against 356.0), about the same on Reacher (0.9 against 0.7). The paper's values are ahead on Reacher (3/3 seeds reach -5, 2/3
-# here) and on Hopper's mean (439 against 246; neither reaches 1000 in 50k steps to stay).
+# against 356.0), about the same on Reacher (0.9 against 0.7). The paper's values are ahead
+# on Reacher (3/3 seeds reach -5, 2/3 here) and on Hopper's mean (439 against 246; neither
+# reaches 1000 in 50k steps to stay).
 # Robust is the current values. An issue had already seen the paper's values fail one of
 # two seeds on a MuJoCo task (final 22) where the current ones and SB3 solved both.
 # The README's HalfCheetah and Ant results used the paper's values: tuned/td3_HalfCheetah

@@ -147,29 +147,25 @@ def register_configs() -> None:
         OmegaConf.register_new_resolver("env_name", env_short_name)
     if not OmegaConf.has_resolver("sweep_variant"):
         OmegaConf.register_new_resolver("sweep_variant", sweep_variant)
-    # Each store converts a dataclass to a structured config (0.1-0.3 s for all of them):
-    # a command composes two or three times, so only what is new since the last call is
-    # stored (an entry added to ALGOS, e.g. a plug-in's, is stored on the next call).
+    # Each store converts a dataclass to a structured config (0.1-0.3 s for all of them),
+    # and a command composes two or three times: only a schema the ConfigStore does not hold
+    # already is stored (a new ALGOS entry, e.g. a plug-in's, or one a launcher's restored
+    # ConfigStore lacks).
     cs = ConfigStore.instance()
     wanted: dict[tuple[str | None, str], type] = {(None, "drlzoo_schema"): TrainConfig}
     wanted.update({("schema/algo", name): spec.config for name, spec in ALGOS.items()})
     for (group, name), node in wanted.items():
-        if _STORED.get((group, name)) is not node or not _in_store(cs, group, name):
+        if _stored_schema(cs, group, name) is not node:
             cs.store(group=group, name=name, node=node)
-            _STORED[(group, name)] = node
 
 
-def _in_store(cs: ConfigStore, group: str | None, name: str) -> bool:
-    """Is ``group/name`` in the ConfigStore? (Hydra's launchers can replace its contents
-    with another process's, e.g. a sweep's parent's.)"""
-    node: Any = cs.repo
+def _stored_schema(cs: ConfigStore, group: str | None, name: str) -> type | None:
+    """The dataclass the ConfigStore holds as ``group/name``, or None."""
+    repo: Any = cs.repo
     for part in group.split("/") if group else []:
-        node = node.get(part, {})
-    return f"{name}.yaml" in node
-
-
-# What register_configs has put in the ConfigStore: (group, name) -> schema dataclass.
-_STORED: dict[tuple[str | None, str], type] = {}
+        repo = repo.get(part, {})
+    entry = repo.get(f"{name}.yaml")
+    return None if entry is None else OmegaConf.get_type(entry.node)
 
 
 def load_train_config(data: dict[str, Any]) -> TrainConfig:

@@ -33,26 +33,21 @@ class RunningMeanStd(nn.Module):
         """Merge the moments of a batch ``x`` of shape ``(batch, *shape)`` (unless frozen)."""
         if self.frozen:
             return
-        if self.mean.device.type != "cpu":
-            x = x.to(torch.float64).reshape(-1, *self.mean.shape)
-            _merge(self.mean, self.var, self.count, x.mean(dim=0),
-                   x.var(dim=0, unbiased=False), x.shape[0])
-            return
-        # On the CPU the same float64 operations run in the same order on NumPy views of the
-        # buffers, so the statistics are bit for bit those of the tensor path above. The
-        # batches are one env step or one vector-env row of a few floats, where torch's
-        # dispatch of each of the dozen operations costs more than the arithmetic: 0.5 ms
-        # per DRQN step on the EPYC, 8% of a CartPoleNoVel run.
-        xn = x.detach().to("cpu", torch.float64).reshape(-1, *self.mean.shape).numpy()
-        b_mean: Any
-        b_var: Any
-        if xn.shape[0] == 1:  # one sample's moments, exactly as torch's mean and var give them
-            b_mean, b_var = xn[0], 0.0
-        else:  # torch's reductions, whose summation order NumPy's need not share
-            xt = torch.from_numpy(xn)
-            b_mean, b_var = xt.mean(dim=0).numpy(), xt.var(dim=0, unbiased=False).numpy()
-        _merge(self.mean.numpy(), self.var.numpy(), self.count.numpy(), b_mean, b_var,
-               xn.shape[0])
+        x = x.detach().to(self.mean.device, torch.float64).reshape(-1, *self.mean.shape)
+        if x.shape[0] == 1:  # one sample's moments, exactly as torch's mean and var give them
+            b_mean, b_var = x[0], x.new_zeros(())
+        else:
+            b_mean, b_var = x.mean(dim=0), x.var(dim=0, unbiased=False)
+        stats: list[Any] = [self.mean, self.var, self.count, b_mean, b_var]
+        if self.mean.device.type == "cpu":
+            # The same float64 operations in the same order on NumPy views, so the statistics
+            # are bit for bit the tensor arithmetic's (which CUDA runs). The batches are one
+            # env step or one vector-env row of a few floats, where torch's dispatch of each
+            # of the dozen operations costs more than the arithmetic: 0.5 ms per DRQN step
+            # on the EPYC, 8% of a CartPoleNoVel run.
+            stats = [t.numpy() for t in stats]
+        mean, var, count, b_mean, b_var = stats
+        _merge(mean, var, count, b_mean, b_var, x.shape[0])
 
 
 def _merge(mean: Any, var: Any, count: Any, b_mean: Any, b_var: Any, b_count: int) -> None:
