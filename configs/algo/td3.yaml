@@ -36,7 +36,9 @@ gradient_steps: 1
 hidden_sizes: [256, 256]    # actor and critics, ReLU; reference code (paper: 400-300)
 actor_lr: 0.0003            # Adam 3e-4 for actor and critics; reference code (paper: 10^-3)
 critic_lr: 0.0003
-exploration_noise: 0.1      # N(0, 0.1) exploration noise
+exploration_noise: 0.1      # N(0, 0.1) exploration noise (the OU process's sigma with noise=ou)
+noise: gaussian             # uncorrelated Gaussian (Sec. 6.1: OU noise gave no benefit); or ou
+ou_theta: 0.15              # OU mean reversion with noise=ou (DDPG's theta)
 policy_noise: 0.2           # target policy smoothing sigma~ = 0.2
 noise_clip: 0.5             # ... clipped to (-0.5, 0.5)
 policy_delay: 2             # actor and targets updated every d = 2 critic updates

@@ -229,7 +229,8 @@ ENTRIES: dict[tuple[str, str], dict[str, Any]] = {
     ("ddpg", "MountainCarContinuous"): {"noise": "ou", "ou_theta": 0.0015,  # theta * dt
                                         "noise_std": 0.05,  # sigma * sqrt(dt)
                                         "total_steps": 300_000},
-    ("td3", "MountainCarContinuous"): {"exploration_noise": 0.5,  # no OU for TD3: Gaussian
+    ("td3", "MountainCarContinuous"): {"noise": "ou", "ou_theta": 0.0015,  # the same
+                                       "exploration_noise": 0.05,  # process as DDPG's
                                        "total_steps": 300_000},
     **{(algo, env): {**noise, **TD3_DDPG_MUJOCO, **own}
        for algo, noise in [("ddpg", DDPG_NORMAL), ("td3", TD3_NORMAL)]

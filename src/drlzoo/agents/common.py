@@ -149,13 +149,15 @@ def gaussian_exploration(
 NOISE_KINDS = ("ou", "gaussian")
 
 
-def check_action_noise(noise: str, noise_std: float, ou_theta: float) -> None:
-    """The exploration-noise keys of DDPG and NAF: ``noise`` names the process, ``noise_std``
-    is its sigma (>= 0), ``ou_theta`` the OU mean-reversion rate (in [0, 1], so that
-    ``1 - theta`` keeps the process from flipping sign or growing)."""
+def check_action_noise(noise: str, noise_std: float, ou_theta: float,
+                       std_key: str = "noise_std") -> None:
+    """The exploration-noise keys of DDPG, NAF and TD3: ``noise`` names the process, its
+    sigma (>= 0) is ``algo.<std_key>`` (TD3 calls it ``exploration_noise``), ``ou_theta`` the
+    OU mean-reversion rate (in [0, 1], so that ``1 - theta`` keeps the process from flipping
+    sign or growing)."""
     if noise not in NOISE_KINDS:
         raise ConfigError(f"algo.noise must be 'ou' or 'gaussian', got {noise!r}")
-    require_nonnegative("algo", noise_std=noise_std)
+    require_nonnegative("algo", **{std_key: noise_std})
     require_probability("algo", ou_theta=ou_theta)
 
 

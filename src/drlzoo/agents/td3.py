@@ -7,6 +7,11 @@ Three changes to DDPG:
 2. Target policy smoothing: a~ = clip(mu'(s') + clip(N(0, sigma~^2), -c, c), -1, 1)
 3. Delayed updates: the actor and all targets are updated every ``policy_delay`` critic steps.
 Critic loss: ``L = sum_i mean_b w_b (Q_i(s, a) - y)^2``; actor loss: ``-mean_b Q_1(s, mu(s))``.
+
+Exploration is Gaussian, ``a = clip(mu(s) + N(0, sigma^2), -1, 1)`` (Sec. 6.1; the paper found
+OU noise no better), or, with ``algo.noise=ou``, DDPG's Ornstein-Uhlenbeck process with
+``sigma = algo.exploration_noise``: SB3 rl-zoo's setting for MountainCarContinuous, where the
+car only reaches the flag with noise that keeps pushing one way for hundreds of steps.
 """
 
 from __future__ import annotations
@@ -24,10 +29,12 @@ from drlzoo.agents.common import (
     adam,
     bellman_target,
     box_dims,
+    check_action_noise,
     gaussian_exploration,
     load_parts,
     make_generator,
     optimize,
+    ou_exploration,
     save_parts,
     weighted_td_loss,
 )
@@ -46,14 +53,17 @@ class TD3Config(OffPolicyConfig):
     policy_noise: float = MISSING  # sigma~ of target policy smoothing
     noise_clip: float = MISSING  # c, the clip of the smoothing noise
     policy_delay: int = MISSING  # d, critic updates per actor/target update
+    noise: str = "gaussian"  # exploration: "gaussian" (paper) or "ou" (DDPG's process)
+    ou_theta: float = 0.15  # mean-reversion rate of the OU process (noise=ou only)
 
     def check(self) -> None:
         super().check()
         require_positive("algo", actor_lr=self.actor_lr, critic_lr=self.critic_lr,
                          policy_delay=self.policy_delay)
         # A negative clip would flip the clamp's bounds and bias every target.
-        require_nonnegative("algo", exploration_noise=self.exploration_noise,
-                            policy_noise=self.policy_noise, noise_clip=self.noise_clip)
+        require_nonnegative("algo", policy_noise=self.policy_noise, noise_clip=self.noise_clip)
+        check_action_noise(self.noise, self.exploration_noise, self.ou_theta,
+                           std_key="exploration_noise")
 
 
 def smoothed_target_action(
@@ -87,9 +97,12 @@ class TD3:
         self.critic_opt = adam(self.critic.parameters(), cfg.critic_lr)
         self.generator = make_generator(seed, device)
         self.updates = 0
+        self.ou_state = torch.zeros(act_dim, device=device)  # the OU process (noise=ou)
 
     def reset(self, evaluation: bool = False) -> None:
-        """Gaussian exploration noise has no state."""
+        """A training episode restarts the OU process; Gaussian noise has no state."""
+        if not evaluation:
+            self.ou_state.zero_()
 
     def set_progress(self, fraction: float) -> None:
         """No schedules: every coefficient is constant (or learned, like SAC's alpha)."""
@@ -99,6 +112,9 @@ class TD3:
         action = self.actor(obs)
         if deterministic:
             return action
+        if self.cfg.noise == "ou":
+            return ou_exploration(action, self.ou_state, self.cfg.ou_theta,
+                                  self.cfg.exploration_noise, self.generator)
         return gaussian_exploration(action, self.cfg.exploration_noise, self.generator)
 
     def critic_loss(self, batch: Batch) -> tuple[Tensor, Tensor, Tensor]:
@@ -138,9 +154,13 @@ class TD3:
             **save_parts(self, self.PARTS),
             "generator": self.generator.get_state(),
             "updates": self.updates,
+            "ou_state": self.ou_state.clone(),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         load_parts(self, state, self.PARTS)
         self.generator.set_state(state["generator"])
         self.updates = int(state["updates"])
+        # Checkpoints written before algo.noise existed hold no OU state: Gaussian runs.
+        if "ou_state" in state:
+            self.ou_state.copy_(state["ou_state"])

@@ -192,3 +192,56 @@ def test_actor_loss_is_minus_mean_q1_and_leaves_critic_gradients_untouched() -> 
     for p, g in zip(actor_params, expected_grads, strict=True):
         torch.testing.assert_close(p.grad, g)
     assert all(torch.equal(v, critic_before[k]) for k, v in agent.critic.state_dict().items())
+
+
+def test_ou_exploration_is_the_ou_process_by_hand_restarted_by_each_training_episode() -> None:
+    """``algo.noise=ou``: ``x <- (1 - theta) x + sigma N(0, 1)``, ``a = clip(mu(s) + x, -1, 1)``
+    (DDPG's process, rl-zoo's MountainCarContinuous setting), its state zeroed by a training
+    episode's ``reset`` but not by an evaluation's, and carried by the checkpoint."""
+    theta, sigma = 0.3, 0.4
+    agent = make_agent(noise="ou", ou_theta=theta, exploration_noise=sigma)
+    obs = torch.randn(1, 3)
+    g = generator_copy(agent.generator)
+    mu = actor_by_hand(agent.actor, obs)
+    x = torch.zeros(mu.shape[-1])
+    for _ in range(3):
+        x = (1.0 - theta) * x + sigma * torch.randn(x.shape, generator=g)
+        assert torch.allclose(agent.act(obs), (mu + x).clamp(-1.0, 1.0), atol=1e-6)
+    kept = agent.ou_state.clone()
+    assert kept.abs().sum() > 0
+    agent.reset(evaluation=True)
+    assert torch.equal(agent.ou_state, kept)
+    resumed = make_agent(noise="ou", ou_theta=theta, exploration_noise=sigma)
+    resumed.load_state_dict(copy.deepcopy(agent.state_dict()))
+    assert torch.equal(resumed.ou_state, kept)
+    assert torch.equal(resumed.act(obs), agent.act(obs))
+    agent.reset()
+    assert torch.equal(agent.ou_state, torch.zeros_like(kept))
+
+
+def test_gaussian_exploration_keeps_no_state_and_old_checkpoints_load() -> None:
+    agent = make_agent()
+    g = generator_copy(agent.generator)
+    obs = torch.randn(2, 3)
+    expected = (actor_by_hand(agent.actor, obs)
+                + 0.1 * torch.randn((2, agent.ou_state.shape[0]), generator=g)).clamp(-1, 1)
+    assert torch.allclose(agent.act(obs), expected, atol=1e-6)
+    assert torch.equal(agent.ou_state, torch.zeros_like(agent.ou_state))
+    old = {k: v for k, v in agent.state_dict().items() if k != "ou_state"}
+    make_agent().load_state_dict(copy.deepcopy(old))  # written before algo.noise existed
+
+
+@pytest.mark.parametrize("bad, message", [
+    ({"noise": "pink"}, "algo.noise must be 'ou' or 'gaussian', got 'pink'"),
+    ({"exploration_noise": -0.1}, "algo.exploration_noise must be >= 0, got -0.1"),
+    ({"noise": "ou", "ou_theta": 1.5}, "algo.ou_theta"),
+])
+def test_bad_noise_keys_name_the_key(bad: dict[str, Any], message: str) -> None:
+    from drlzoo.errors import ConfigError
+    values: dict[str, Any] = dict(
+        name="td3", learning_starts=0, batch_size=B, buffer_size=100, gamma=0.9, tau=0.5,
+        train_freq=1, gradient_steps=1, hidden_sizes=[8], actor_lr=1e-2, critic_lr=1e-2,
+        exploration_noise=0.1, policy_noise=0.2, noise_clip=0.5, policy_delay=2,
+    )
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace(".", r"\.")):
+        TD3Config(**{**values, **bad}).check()
