@@ -32,3 +32,5 @@ normalize_obs: false
 normalize_reward: false     # not supported with workers yet
 normalize_advantage: false
 ortho_init: true            # as A2C (baselines, SB3); the authors used Torch's default init
+log_std_init: 0.0           # Box actions: the Gaussian's initial log-std
+use_sde: false              # gSDE: not supported with workers yet

@@ -32,6 +32,8 @@ hidden_sizes: [64, 64]      # two hidden layers of 64 units, tanh (Sec. 6.1); se
                             # policy and value (SB3's CnnPolicy)
 activation: tanh            # tanh nonlinearities (Sec. 6.1)
 log_std_init: 0.0           # state-independent log-std, initially 0 (SB3's MlpPolicy)
+use_sde: false              # gSDE exploration (Raffin et al. 2022); log_std_init is then its noise's
+sde_sample_freq: -1         # gSDE: new noise every k steps; -1: at each rollout's start only (SB3)
 vector: sync
 normalize_obs: false        # SB3's default (rl-zoo's tuned MuJoCo entries turn it on)
 normalize_reward: false

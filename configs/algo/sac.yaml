@@ -19,3 +19,7 @@ alpha_lr: 0.0003
 autotune: true              # learn the temperature alpha (Sec. 5, eq. 18)
 init_alpha: 1.0             # initial temperature (the authors' softlearning code)
 target_entropy: null        # null = -dim(A), the paper's heuristic
+use_sde: false              # gSDE exploration (Raffin et al. 2022; SB3's use_sde) instead of
+                            # the paper's independent per-step sampling
+sde_sample_freq: -1         # gSDE: new acting noise every k steps; -1: every train_freq steps
+log_std_init: -3.0          # gSDE: initial log sigma of its noise matrix (SB3's SAC default)

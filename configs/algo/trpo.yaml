@@ -24,3 +24,6 @@ normalize_obs: false
 normalize_reward: false
 normalize_advantage: true   # SB3-contrib
 ortho_init: true           # orthogonal init, gains sqrt(2) torso, 0.01 policy out, 1 value out (baselines, SB3)
+log_std_init: 0.0           # Box actions: the Gaussian's initial log-std (SB3's MlpPolicy)
+use_sde: false              # gSDE exploration (Raffin et al. 2022); log_std_init is then its noise's
+sde_sample_freq: -1         # gSDE: new noise every k steps; -1: at each rollout's start only (SB3)

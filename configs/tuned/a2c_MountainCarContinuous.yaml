@@ -7,13 +7,15 @@
 # ortho_init=False -> ortho_init false (PyTorch's default init); policy_kwargs
 # log_std_init=0.0 (our A2C's Gaussian starts at log-std 0 too); n_timesteps 1e5 ->
 # total_steps.
-# NOT mapped: use_sde True, sde_sample_freq 16 (generalized state-dependent exploration, which
-# drlzoo does not have): the policy explores with the plain state-independent Gaussian of SB3's
-# MlpPolicy without gSDE, so rl-zoo's score is not for exactly this setting.
+# use_sde True, sde_sample_freq 16 -> use_sde, sde_sample_freq (generalized state-dependent
+# exploration, Raffin et al. 2022; nets/policies.py: new noise at each rollout's start and
+# every 16 steps); log_std_init 0 is then the initial log sigma of gSDE's noise matrix.
 # The rest is SB3's A2C defaults: lr 7e-4 (constant), gamma 0.99, gae_lambda 1, vf_coef 0.5,
 # max_grad_norm 0.5, RMSprop alpha 0.99 / eps 1e-5, no advantage normalisation, separate 64-64
 # tanh policy and value nets; configs/algo/a2c.yaml already has these.
 algo:
+  use_sde: true
+  sde_sample_freq: 16
   num_envs: 4
   n_steps: 100
   ent_coef: 0.0

@@ -11,14 +11,16 @@
 # NOT mapped, and the nearest setting taken instead:
 # - learning_rate lin_7e-4 (falling linearly to 0): A2C has no lr schedule here, so lr is
 #   the schedule's start, 7e-4, held constant;
-# - use_sde True (generalized state-dependent exploration, which drlzoo does not have): the
-#   policy explores with the plain state-independent Gaussian of SB3's MlpPolicy without gSDE;
-# - policy_kwargs log_std_init=-2, the initial log-std of gSDE's noise matrix: without gSDE
-#   it has no counterpart (our A2C's Gaussian starts at log-std 0 and has no key for it).
 # So rl-zoo's Pendulum score is not for exactly this setting.
+# Mapped since gSDE exists here: use_sde True -> use_sde (generalized state-dependent
+# exploration, Raffin et al. 2022; nets/policies.py), sde_sample_freq left at SB3's -1 (new
+# noise at each rollout's start); policy_kwargs log_std_init=-2 -> log_std_init, the initial
+# log sigma of gSDE's noise matrix.
 # Left to SB3's A2C defaults, as in configs/algo/a2c.yaml: RMSprop alpha 0.99 / eps 1e-5,
 # separate 64-64 tanh policy and value nets.
 algo:
+  use_sde: true
+  log_std_init: -2.0
   num_envs: 8
   n_steps: 8
   gamma: 0.9

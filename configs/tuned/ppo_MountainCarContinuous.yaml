@@ -8,19 +8,17 @@
 # (constant); n_epochs 10; gae_lambda 0.9; max_grad_norm 5; vf_coef 0.19; policy_kwargs
 # ortho_init=False -> ortho_init false (PyTorch's default init); n_timesteps 20000 ->
 # total_steps.
-# NOT mapped, and the nearest setting taken instead:
-# - use_sde True (generalized state-dependent exploration, which drlzoo does not have): the
-#   policy explores with the plain state-independent Gaussian of SB3's MlpPolicy without gSDE;
-# - policy_kwargs log_std_init=-3.29: with use_sde it is the initial log-std of gSDE's noise
-#   matrix (the action noise is that matrix applied to the policy's last hidden features), not
-#   a log-std of the actions; it is not carried over to our action log-std, which keeps SB3's
-#   MlpPolicy default without gSDE, log_std_init 0.
-# So rl-zoo's score is not for exactly this setting.
+# use_sde True -> use_sde (generalized state-dependent exploration, Raffin et al. 2022;
+# nets/policies.py), sde_sample_freq left at SB3's -1 (new noise at each rollout's start);
+# policy_kwargs log_std_init=-3.29 -> log_std_init, the initial log sigma of gSDE's noise
+# matrix (the action noise is that matrix applied to the policy's last hidden features).
 # normalize: true is VecNormalize with its defaults, observations AND rewards normalised
 # (clip 10, eps 1e-8, as our ObsNormalizer/RewardScaler; rl-zoo passes the entry's gamma
 # to VecNormalize, and our reward scaler uses algo.gamma).
 # Left to SB3's PPO defaults, as in configs/algo/ppo.yaml: separate 64-64 tanh nets.
 algo:
+  use_sde: true
+  log_std_init: -3.29
   num_envs: 1
   n_steps: 8
   batch_size: 256

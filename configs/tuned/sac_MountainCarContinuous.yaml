@@ -10,17 +10,16 @@
 # learning_starts 0: SB3 updates from the first phase on (step 32), drawing its 512 samples
 # with replacement from the few stored; drlzoo's loop waits until the buffer holds one batch,
 # so the first updates come at step 512.
-# NOT mapped, and the nearest setting taken instead:
-# - use_sde True (generalized state-dependent exploration, which drlzoo does not have): the
-#   actor samples from its own state-dependent squashed Gaussian (the paper's SAC), as SB3's
-#   SAC without gSDE;
-# - policy_kwargs log_std_init=-3.67, the initial log-std of gSDE's noise matrix: without gSDE
-#   it has no counterpart (our actor's log-std is an output of its network, with no key).
-# So rl-zoo's score is not for exactly this setting.
+# use_sde True -> use_sde (generalized state-dependent exploration, Raffin et al. 2022;
+# nets/actors.py, StateDependentSquashedActor), sde_sample_freq left at SB3's -1 (new acting
+# noise as each 32-step collection starts); policy_kwargs log_std_init=-3.67 -> log_std_init,
+# the initial log sigma of gSDE's noise matrix.
 # Left to SB3's SAC defaults by the entry, and already so in configs/algo/sac.yaml: two critics,
 # target update every gradient step, ReLU hidden layers, target_entropy -dim(A) (unused with a
 # fixed temperature).
 algo:
+  use_sde: true
+  log_std_init: -3.67
   actor_lr: 0.0003
   critic_lr: 0.0003
   alpha_lr: 0.0003

@@ -76,9 +76,10 @@ from drlzoo.agents.sac import SAC
 from drlzoo.agents.td3 import TD3
 from drlzoo.cli import parse_key_values
 from drlzoo.errors import DrlzooError
-from drlzoo.nets.actors import SquashedGaussianActor
+from drlzoo.nets.actors import SquashedGaussianActor, StateDependentSquashedActor
 from drlzoo.nets.naf import NAFNetwork
-from drlzoo.nets.policies import CategoricalPolicy, DiagGaussianPolicy
+from drlzoo.nets.policies import CategoricalPolicy
+from drlzoo.nets.policies import Policy as PolicyHead
 from drlzoo.policy import Policy, checkpoint_file
 from drlzoo.registry import ALGOS
 
@@ -134,16 +135,15 @@ class ActorMean(nn.Module):
 
 
 class SquashedMean(nn.Module):
-    """SAC: ``tanh(mean(s))``, what its actor returns with ``deterministic=True`` (the noise
-    term ``std * 0`` of that path is left out: the log-std is clamped, so it is exactly 0)."""
+    """SAC: ``tanh(mean(s))``, what its actor returns with ``deterministic=True`` (its
+    ``greedy``; with gSDE the mean is clipped to [-2, 2] first)."""
 
-    def __init__(self, actor: SquashedGaussianActor) -> None:
+    def __init__(self, actor: SquashedGaussianActor | StateDependentSquashedActor) -> None:
         super().__init__()
-        self.trunk, self.head, self.act_dim = actor.trunk, actor.head, actor.act_dim
+        self.actor = actor
 
     def forward(self, obs: Tensor) -> Tensor:
-        mean = self.head(self.trunk(obs))[..., : self.act_dim]
-        return torch.tanh(mean)
+        return self.actor.greedy(obs)
 
 
 class NAFMu(nn.Module):
@@ -159,9 +159,9 @@ class NAFMu(nn.Module):
 
 class PolicyMode(nn.Module):
     """A2C, A3C, TRPO: the mode of ``pi(.|normalise(s))``: the most probable action of a
-    categorical policy (the argmax of its softmax), the mean of a Gaussian one."""
+    categorical policy (the argmax of its softmax), the mean of a Gaussian one (gSDE's too)."""
 
-    def __init__(self, policy: CategoricalPolicy | DiagGaussianPolicy,
+    def __init__(self, policy: PolicyHead,
                  normalize: nn.Module) -> None:
         super().__init__()
         self.normalize = normalize

@@ -184,20 +184,23 @@ ENTRIES: dict[tuple[str, str], dict[str, Any]] = {
                           "n_steps": 8, "gae_lambda": 0.9, "vf_coef": 0.4, "gamma": 0.9,
                           "normalize_advantage": False,
                           "lr": 0.0007,  # lin_7e-4: no lr schedule for A2C, its start
-                          "ortho_init": False, "total_steps": 1_000_000},
+                          "ortho_init": False, "total_steps": 1_000_000,
+                          "use_sde": True, "log_std_init": -2.0},  # gSDE
     ("a2c", "MountainCarContinuous"): {**NORMALIZE, "num_envs": 4, "n_steps": 100,
                                        "ent_coef": 0.0, "ortho_init": False,
+                                       "use_sde": True, "sde_sample_freq": 16,
                                        "total_steps": 100_000},
     # hyperparams/trpo.yml
     ("trpo", "CartPole"): {"num_envs": 2, "n_steps": 512, "vf_batch_size": 512,
                            "cg_damping": 0.001, "gae_lambda": 0.98, "gamma": 0.99,
                            "vf_lr": 0.001, "vf_epochs": 20, "total_steps": 100_000},
     ("trpo", "Pendulum"): {"num_envs": 2, "n_steps": 1024, "gamma": 0.9, "vf_epochs": 15,
-                           "total_steps": 100_000},
+                           "use_sde": True, "sde_sample_freq": 4, "total_steps": 100_000},
     ("trpo", "Acrobot"): {**NORMALIZE, "num_envs": 2, "n_steps": 1024, "total_steps": 100_000},
     ("trpo", "MountainCar"): {**NORMALIZE, "num_envs": 2, "n_steps": 1024, "vf_epochs": 20,
                               "total_steps": 100_000},
-    ("trpo", "MountainCarContinuous"): {**NORMALIZE, "num_envs": 2, "total_steps": 50_000},
+    ("trpo", "MountainCarContinuous"): {**NORMALIZE, "num_envs": 2, "use_sde": True,
+                                        "sde_sample_freq": 4, "total_steps": 50_000},
     # hyperparams/ppo.yml
     ("ppo", "MountainCar"): {**NORMALIZE, "num_envs": 16, "n_steps": 16, "gae_lambda": 0.98,
                              "gamma": 0.99, "n_epochs": 4, "ent_coef": 0.0,
@@ -208,7 +211,7 @@ ENTRIES: dict[tuple[str, str], dict[str, Any]] = {
                                        "n_epochs": 10, "gae_lambda": 0.9,
                                        "max_grad_norm": 5.0, "vf_coef": 0.19,
                                        "ortho_init": False,
-                                       # log_std_init=-3.29 is gSDE's (use_sde): not ours
+                                       "use_sde": True, "log_std_init": -3.29,  # gSDE's
                                        "total_steps": 20_000},
     ("ppo", "InvertedDoublePendulum"): {**NORMALIZE, "num_envs": 1, "batch_size": 512,
                                         "n_steps": 128, "gamma": 0.98, "lr": 0.000155454,
@@ -242,7 +245,8 @@ ENTRIES: dict[tuple[str, str], dict[str, Any]] = {
                                        "autotune": False, "init_alpha": 0.1,  # ent_coef 0.1
                                        "train_freq": 32, "gradient_steps": 32,
                                        "gamma": 0.9999, "tau": 0.01, "learning_starts": 0,
-                                       "hidden_sizes": [64, 64], "total_steps": 50_000},
+                                       "hidden_sizes": [64, 64], "total_steps": 50_000,
+                                       "use_sde": True, "log_std_init": -3.67},  # gSDE
     **{("sac", env): {"learning_starts": 10_000, "total_steps": 1_000_000, **own}
        for env, own in SAC_MUJOCO_OWN.items()},
 }

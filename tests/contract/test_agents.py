@@ -22,6 +22,7 @@ AGENTS = [
     ("td3", "Pendulum", []),
     ("sac", "Pendulum", []),
     ("sac", "HalfCheetah", []),
+    ("sac", "MountainCarContinuous", []),  # gSDE (tuned file: use_sde=true)
     ("dqn", "CartPole", ["algo.target_update_interval=2"]),
     ("dqn", "CartPole", ["algo.target_update_interval=2", "algo.double=true",
                          "algo.dueling=true", "algo.prioritized=true", "algo.n_step=3"]),
@@ -33,10 +34,11 @@ AGENTS = [
     ("naf", "Pendulum", ["algo.noise=ou"]),
     ("naf", "Pendulum", ["algo.noise=gaussian", "algo.prioritized=true", "algo.n_step=3",
                          "algo.max_grad_norm=10"]),
+    ("td3", "Pendulum", ["algo.noise=ou"]),
 ]
 # The 2000-step determinism check: one of each family and the buffers' variants. NAF with
 # one gradient step per env step: its default 5 only makes the run 5 times longer.
-DETERMINISM = [AGENTS[1], AGENTS[2], AGENTS[3], AGENTS[6], AGENTS[7],
+DETERMINISM = [AGENTS[1], AGENTS[2], AGENTS[3], AGENTS[5], AGENTS[7], AGENTS[8],
                ("naf", "Pendulum", ["algo.noise=ou", "algo.gradient_steps=1"])]
 SMALL = ["algo.hidden_sizes=[32,32]", "algo.batch_size=16", "algo.buffer_size=5000"]
 

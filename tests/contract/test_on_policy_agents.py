@@ -21,17 +21,21 @@ from tests.conftest import train_config
 
 AGENTS = [
     ("a2c", "CartPole", []),
+    # Pendulum's tuned files (rl-zoo's) explore with gSDE; use_sde=false: the plain Gaussian.
     ("a2c", "Pendulum", []),
     ("trpo", "CartPole", ["algo.n_steps=256"]),
     ("trpo", "Pendulum", ["algo.n_steps=256"]),
-    ("a2c", "Pendulum", ["algo.normalize_obs=true", "algo.normalize_reward=true"]),
+    ("trpo", "Pendulum", ["algo.n_steps=256", "algo.use_sde=false"]),
+    ("a2c", "Pendulum", ["algo.normalize_obs=true", "algo.normalize_reward=true",
+                         "algo.use_sde=false"]),
     ("trpo", "CartPole", ["algo.n_steps=256", "algo.normalize_obs=true"]),
     ("ppo", "CartPole", ["algo.n_steps=16", "algo.batch_size=32", "algo.n_epochs=2"]),
     ("ppo", "Pendulum", ["algo.n_steps=64", "algo.batch_size=64", "algo.n_epochs=2"]),
     ("ppo", "Pendulum", ["algo.n_steps=64", "algo.batch_size=48", "algo.n_epochs=2",
                          "algo.clip_range_vf=0.2", "algo.target_kl=0.01",
                          "algo.normalize_obs=true", "algo.normalize_reward=true",
-                         "algo.lr_schedule=linear", "algo.clip_range_schedule=linear"]),
+                         "algo.lr_schedule=linear", "algo.clip_range_schedule=linear",
+                         "algo.use_sde=false"]),
     ("a3c", "CartPole", []),
     ("a3c", "Pendulum", ["algo.normalize_obs=true"]),
     # Frames: the Nature CNN (shared by policy and value in A2C/A3C, one each in TRPO).

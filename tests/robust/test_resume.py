@@ -232,6 +232,24 @@ def test_a2c_with_normalisation_resumes_exactly(tmp_path: Path) -> None:
     assert "obs_norm" in state["agent"] and "reward_scaler" in state["loop"]
 
 
+# gSDE (PPO): the noise matrices are redrawn from the saved generator at each rollout's
+# first step, so they need no checkpoint; the resumed run must still repeat every action.
+SMALL_PPO_GSDE = [
+    "algo=ppo", "env=Pendulum", "total_steps=6000", "algo.num_envs=2", "algo.n_steps=50",
+    "algo.batch_size=50", "algo.n_epochs=2", "algo.use_sde=true", "algo.sde_sample_freq=4",
+    "algo.hidden_sizes=[32,32]", "checkpoint.every=2000", "eval.every=500",
+    "eval.episodes=2", "log.every=500", "threads=1", "log.progress=false",
+]
+
+
+def test_ppo_with_gsde_resumes_exactly(tmp_path: Path) -> None:
+    state = killed_and_resumed(tmp_path, SMALL_PPO_GSDE, kill_at=3000,
+                               tags=("eval/return_mean", "loss/actor", "loss/critic",
+                                     "loss/entropy"))
+    assert state["loop"]["counters"]["step"] == 2000
+    assert state["agent"]["policy"]["log_std"].shape == (32, 1)  # gSDE's sigma matrix
+
+
 # NAF with imagination rollouts: the dynamics ensemble, its optimizer and normalisers, the
 # imagined buffer (small, so its ring is full at the checkpoint), the rollouts' RNG and the
 # model-step count must resume exactly too.

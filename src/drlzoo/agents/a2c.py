@@ -26,8 +26,7 @@ from drlzoo.agents.onpolicy_common import OnPolicyConfig, RolloutActor
 from drlzoo.buffers.rollout import RolloutBatch
 from drlzoo.config import require_nonnegative, require_positive, require_probability
 from drlzoo.nets.policies import (
-    CategoricalPolicy,
-    DiagGaussianPolicy,
+    Policy,
     ValueHead,
     unique_parameters,
 )
@@ -72,7 +71,7 @@ def a2c_optimizer(policy: nn.Module, value: nn.Module, cfg: A2CConfig) -> Clippe
 
 
 def a2c_backward(
-    policy: CategoricalPolicy | DiagGaussianPolicy, value: ValueHead,
+    policy: Policy, value: ValueHead,
     optimizer: ClippedRMSprop, batch: RolloutBatch, advantages: Tensor, cfg: A2CConfig,
 ) -> dict[str, Tensor]:
     """The gradient of the single loss of the module docstring on one rollout, at the
@@ -90,7 +89,7 @@ def a2c_backward(
 
 
 def a2c_step(
-    policy: CategoricalPolicy | DiagGaussianPolicy, value: ValueHead,
+    policy: Policy, value: ValueHead,
     optimizer: ClippedRMSprop, batch: RolloutBatch, advantages: Tensor, cfg: A2CConfig,
 ) -> dict[str, Tensor]:
     """One update on one rollout: ``a2c_backward``, then one clipped RMSprop step (of those

@@ -93,6 +93,12 @@ class A3CConfig(A2CConfig):
             # statistics kept per worker and collected for checkpoints. Not built yet.
             raise ConfigError("algo.normalize_reward is not supported by algo=a3c yet "
                               "(algo.normalize_obs is)")
+        if self.use_sde:
+            # gSDE's noise matrices are per env and held between steps; the workers' agents
+            # share their modules' memory, buffers included, so one worker's draw would
+            # overwrite another's. Not built yet.
+            raise ConfigError("algo.use_sde is not supported by algo=a3c yet (a2c, ppo and "
+                              "trpo support it)")
 
 
 class A3C(RolloutActor):

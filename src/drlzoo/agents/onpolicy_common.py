@@ -25,7 +25,14 @@ from drlzoo.config import AlgoConfig, require_positive, require_probability
 from drlzoo.errors import ConfigError
 from drlzoo.nets.cnn import cnn_torso
 from drlzoo.nets.mlp import orthogonal_init
-from drlzoo.nets.policies import CategoricalPolicy, DiagGaussianPolicy, Torso, ValueHead
+from drlzoo.nets.policies import (
+    CategoricalPolicy,
+    DiagGaussianPolicy,
+    Policy,
+    StateDependentGaussianPolicy,
+    Torso,
+    ValueHead,
+)
 
 
 @dataclass
@@ -42,6 +49,11 @@ class OnPolicyConfig(AlgoConfig):
     normalize_reward: bool = False  # scale rewards by the std of the discounted return
     normalize_advantage: bool = False
     ortho_init: bool = True  # orthogonal initialisation, as baselines/SB3 (nets/mlp.py)
+    # Box actions: the Gaussian's initial log-std (SB3's log_std_init), or with use_sde the
+    # initial log sigma of gSDE's noise matrix.
+    log_std_init: float = 0.0
+    use_sde: bool = False  # gSDE exploration (nets/policies.py), Box actions only
+    sde_sample_freq: int = -1  # gSDE: new noise every k steps; -1: once per rollout (SB3)
 
     def check(self) -> None:
         super().check()
@@ -50,6 +62,9 @@ class OnPolicyConfig(AlgoConfig):
         if self.vector not in ("sync", "async"):
             raise ConfigError(f"algo.vector must be sync or async, got {self.vector!r}")
         check_hidden_sizes(self.hidden_sizes)
+        if not (self.sde_sample_freq == -1 or self.sde_sample_freq >= 1):
+            raise ConfigError("algo.sde_sample_freq must be -1 (once per rollout) or >= 1, "
+                              f"got {self.sde_sample_freq}")
 
 
 def is_image(obs_space: gym.Space) -> bool:
@@ -61,11 +76,13 @@ def is_image(obs_space: gym.Space) -> bool:
 def policy_and_value(
     obs_space: gym.Space, action_space: gym.Space, hidden_sizes: list[int],
     ortho_init: bool = True, share_torso: bool = True,
-    activation: type[nn.Module] = nn.Tanh,
-) -> tuple[CategoricalPolicy | DiagGaussianPolicy, ValueHead]:
-    """A categorical policy for Discrete actions, a diagonal Gaussian for Box actions, and
-    a value network, initialised orthogonally (gains sqrt(2) / 0.01 / 1, see
-    ``orthogonal_init``) unless ``ortho_init`` is false (then PyTorch's default init).
+    activation: type[nn.Module] = nn.Tanh, log_std_init: float = 0.0,
+    use_sde: bool = False, n_envs: int = 1,
+) -> tuple[Policy, ValueHead]:
+    """A categorical policy for Discrete actions, a diagonal Gaussian for Box actions (with
+    ``use_sde``, gSDE's state-dependent one, ``n_envs`` noise matrices), and a value network,
+    initialised orthogonally (gains sqrt(2) / 0.01 / 1, see ``orthogonal_init``) unless
+    ``ortho_init`` is false (then PyTorch's default init).
 
     Vector observations: separate tanh MLPs of ``hidden_sizes`` (SB3's default MlpPolicy).
     Frames: the Nature CNN torso (``nets/cnn.py``, shared with DQN) under a linear output
@@ -80,14 +97,24 @@ def policy_and_value(
         channels, side = obs_space.shape[0], obs_space.shape[1]
         torso = cnn_torso(channels, side)
         value_torso = torso if share_torso else cnn_torso(channels, side)
-    policy: CategoricalPolicy | DiagGaussianPolicy
+    policy: Policy
+    if use_sde and not isinstance(action_space, gym.spaces.Box):
+        raise ConfigError("algo.use_sde=true needs Box actions (gSDE perturbs a Gaussian's "
+                          f"mean), the env has {type(action_space).__name__}")
+    if use_sde and torso is not None:
+        raise ConfigError("algo.use_sde=true needs vector observations (an MLP policy), "
+                          "the env gives frames")
     if isinstance(action_space, gym.spaces.Discrete):
         policy = CategoricalPolicy(obs_dim, int(action_space.n), hidden_sizes, activation,
                                    torso=torso)
+    elif use_sde:
+        assert isinstance(action_space, gym.spaces.Box) and action_space.shape is not None
+        policy = StateDependentGaussianPolicy(obs_dim, int(action_space.shape[0]),
+                                              hidden_sizes, activation, log_std_init, n_envs)
     else:
         assert isinstance(action_space, gym.spaces.Box) and action_space.shape is not None
         policy = DiagGaussianPolicy(obs_dim, int(action_space.shape[0]), hidden_sizes,
-                                    activation, torso=torso)
+                                    activation, log_std_init, torso=torso)
     value = ValueHead(obs_dim, hidden_sizes, activation, torso=value_torso)
     if ortho_init:
         orthogonal_init(policy, math.sqrt(2), 0.01)
@@ -120,10 +147,12 @@ class RolloutActor:
         self.cfg, self.device = cfg, device
         policy, value = policy_and_value(obs_space, action_space, cfg.hidden_sizes,
                                          cfg.ortho_init, self.SHARE_TORSO,
-                                         self.hidden_activation())
+                                         self.hidden_activation(), cfg.log_std_init,
+                                         cfg.use_sde, cfg.num_envs)
         self.policy, self.value = policy.to(device), value.to(device)
         self.generator = make_generator(seed, device)
         self.obs_norm = obs_normalizer(cfg.normalize_obs, obs_space, device)
+        self.rollout_steps = 0  # step() calls since the run (or its resume) began
 
     def hidden_activation(self) -> type[nn.Module]:
         """The MLPs' hidden activation (``ACTIVATION``; PPO's ``algo.activation``)."""
@@ -154,8 +183,23 @@ class RolloutActor:
         if self.obs_norm is not None:
             self.obs_norm.rms.update(obs)
         obs = self.normalize(obs)
+        if isinstance(self.policy, StateDependentGaussianPolicy):
+            self.resample_sde_noise()
         action, log_prob = self.policy.sample_with_log_prob(obs, self.generator)
         return action, log_prob, obs
+
+    def resample_sde_noise(self) -> None:
+        """gSDE's schedule, SB3's: new noise matrices at the first step of every rollout,
+        and every ``sde_sample_freq`` steps within it when that is set. A rollout's step
+        index is ``rollout_steps mod n_steps``: the loop checkpoints (and so resumes) only at
+        rollout boundaries, where a fresh agent's count of 0 is a rollout's first step, so
+        the matrices need not be saved: they are redrawn there from the saved generator."""
+        assert isinstance(self.policy, StateDependentGaussianPolicy)
+        k = self.rollout_steps % self.cfg.n_steps
+        freq = self.cfg.sde_sample_freq
+        if k == 0 or (freq > 0 and k % freq == 0):
+            self.policy.resample(self.generator)
+        self.rollout_steps += 1
 
     @torch.no_grad()
     def values(self, obs: Tensor, normalized: bool = False) -> Tensor:

@@ -59,7 +59,7 @@ from drlzoo.agents.onpolicy_common import OnPolicyConfig, RolloutActor
 from drlzoo.buffers.rollout import RolloutBatch
 from drlzoo.config import require_nonnegative, require_positive
 from drlzoo.errors import ConfigError
-from drlzoo.nets.policies import DiagGaussianPolicy, unique_parameters
+from drlzoo.nets.policies import unique_parameters
 
 log = logging.getLogger("drlzoo")
 
@@ -82,10 +82,10 @@ class PPOConfig(OnPolicyConfig):
     max_grad_norm: float = MISSING  # global gradient-norm clip
     target_kl: float | None = None  # stop the epochs at approx KL > 1.5 target_kl; None: off
     normalize_advantage: bool = True  # per minibatch (SB3); overrides OnPolicyConfig's False
-    # SB3 policy_kwargs that rl-zoo's MuJoCo entries set (activation_fn, log_std_init); the
-    # defaults are SB3's MlpPolicy. Vector observations only: on frames the CNN is ReLU.
+    # SB3's policy_kwargs activation_fn, which rl-zoo's MuJoCo entries set (log_std_init is
+    # every on-policy algorithm's key, OnPolicyConfig); the default is SB3's MlpPolicy.
+    # Vector observations only: on frames the CNN is ReLU.
     activation: str = "tanh"  # tanh | relu, of the hidden layers of both MLPs
-    log_std_init: float = 0.0  # initial log-std of a Gaussian policy
 
     def check(self) -> None:
         super().check()
@@ -205,9 +205,6 @@ class PPO(RolloutActor):
     ) -> None:
         super().__init__(cfg, obs_space, action_space, device, seed)  # sets cfg first
         self.cfg: PPOConfig = cfg
-        if isinstance(self.policy, DiagGaussianPolicy):
-            with torch.no_grad():
-                self.policy.log_std.fill_(cfg.log_std_init)
         # One optimizer for the one loss of eq. 9 (a torso shared on frames listed once).
         self.params = unique_parameters(self.policy, self.value)
         self.optimizer = adam(self.params, cfg.lr, eps=ADAM_EPS)

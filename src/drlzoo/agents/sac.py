@@ -11,6 +11,11 @@ J(alpha) = mean_b [-alpha log pi(a|s) - alpha target_entropy]; it is optimised h
 log(alpha) (so alpha stays positive), as SB3 and the authors' code do:
     L(alpha) = -mean_b log(alpha) * (log pi(a|s) + target_entropy)
 Both give the same sign of the step: alpha grows while the entropy is below the target.
+
+With ``algo.use_sde`` the actor explores with gSDE (Raffin et al. 2022; SB3's ``use_sde``,
+rl-zoo's MountainCarContinuous setting): ``a = tanh(mu(s) + theta^T z(s))``, the noise matrix
+``theta`` held over ``train_freq`` acting steps (``nets/actors.py``); the losses are the same,
+with ``log pi`` that of the state-dependent Gaussian.
 """
 
 from __future__ import annotations
@@ -38,7 +43,8 @@ from drlzoo.agents.common import (
 )
 from drlzoo.buffers import Batch
 from drlzoo.config import require_positive
-from drlzoo.nets import QEnsemble, SquashedGaussianActor
+from drlzoo.errors import ConfigError
+from drlzoo.nets import QEnsemble, SquashedGaussianActor, StateDependentSquashedActor
 from drlzoo.ops.targets import make_target, soft_update_
 
 
@@ -50,11 +56,18 @@ class SACConfig(OffPolicyConfig):
     autotune: bool = MISSING  # learn alpha (eq. 18); false keeps alpha = init_alpha
     init_alpha: float = MISSING
     target_entropy: float | None = MISSING  # null: -dim(A), the paper's heuristic
+    # gSDE exploration (nets/actors.py, StateDependentSquashedActor; SB3's use_sde):
+    use_sde: bool = False
+    sde_sample_freq: int = -1  # new acting noise every k steps; -1: every train_freq steps
+    log_std_init: float = -3.0  # initial log sigma of gSDE's noise matrix (SB3's SAC default)
 
     def check(self) -> None:
         super().check()
         require_positive("algo", actor_lr=self.actor_lr, critic_lr=self.critic_lr,
                          alpha_lr=self.alpha_lr, init_alpha=self.init_alpha)
+        if not (self.sde_sample_freq == -1 or self.sde_sample_freq >= 1):
+            raise ConfigError("algo.sde_sample_freq must be -1 (every algo.train_freq steps) "
+                              f"or >= 1, got {self.sde_sample_freq}")
 
 
 class SAC:
@@ -70,7 +83,10 @@ class SAC:
     ) -> None:
         obs_dim, act_dim = box_dims(obs_space, action_space)
         self.cfg, self.device = cfg, device
-        self.actor = SquashedGaussianActor(obs_dim, act_dim, cfg.hidden_sizes).to(device)
+        self.actor: SquashedGaussianActor | StateDependentSquashedActor = (
+            StateDependentSquashedActor(obs_dim, act_dim, cfg.hidden_sizes, cfg.log_std_init)
+            if cfg.use_sde else SquashedGaussianActor(obs_dim, act_dim, cfg.hidden_sizes)
+        ).to(device)
         self.critic = QEnsemble(obs_dim, act_dim, cfg.hidden_sizes, n=2).to(device)
         self.critic_target = make_target(self.critic)
         self.actor_opt = adam(self.actor.parameters(), cfg.actor_lr)
@@ -83,17 +99,33 @@ class SAC:
             -float(act_dim) if cfg.target_entropy is None else float(cfg.target_entropy)
         )
         self.generator = make_generator(seed, device)
+        self.explore_steps = 0  # exploring actions taken (gSDE's resampling schedule)
 
     def reset(self, evaluation: bool = False) -> None:
-        """The policy's own sampling noise is independent per step: nothing to reset."""
+        """The policy's own sampling noise is independent per step (gSDE's is held for a
+        number of steps, not per episode): nothing to reset."""
 
     def set_progress(self, fraction: float) -> None:
         """No schedules: every coefficient is constant (or learned, like SAC's alpha)."""
 
     @torch.no_grad()
     def act(self, obs: Tensor, deterministic: bool = False) -> Tensor:
+        if isinstance(self.actor, StateDependentSquashedActor) and not deterministic:
+            return self.explore(obs)
         action, _ = self.actor(obs, deterministic=deterministic, generator=self.generator)
         return action
+
+    def explore(self, obs: Tensor) -> Tensor:
+        """gSDE's acting, SB3's schedule: a new noise matrix at the first step of every
+        ``train_freq`` steps of collection (SB3 redraws it as each ``collect_rollouts``
+        starts) and, with ``sde_sample_freq``, every that many steps within them."""
+        assert isinstance(self.actor, StateDependentSquashedActor)
+        k = self.explore_steps % self.cfg.train_freq
+        freq = self.cfg.sde_sample_freq
+        if k == 0 or (freq > 0 and k % freq == 0):
+            self.actor.resample(self.generator)
+        self.explore_steps += 1
+        return self.actor.explore(obs)
 
     def critic_loss(self, batch: Batch, alpha: Tensor) -> tuple[Tensor, Tensor, Tensor]:
         with torch.no_grad():
@@ -144,6 +176,7 @@ class SAC:
         return {
             **save_parts(self, self.PARTS),
             "log_alpha": self.log_alpha.detach().clone(),
+            "explore_steps": self.explore_steps,
             "generator": self.generator.get_state(),
         }
 
@@ -152,3 +185,5 @@ class SAC:
         with torch.no_grad():
             self.log_alpha.copy_(state["log_alpha"])
         self.generator.set_state(state["generator"])
+        # Checkpoints written before gSDE existed have no count: they explore without it.
+        self.explore_steps = int(state.get("explore_steps", 0))

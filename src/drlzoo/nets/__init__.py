@@ -1,6 +1,10 @@
 """Small network heads shared by the agents."""
 
-from drlzoo.nets.actors import DeterministicActor, SquashedGaussianActor
+from drlzoo.nets.actors import (
+    DeterministicActor,
+    SquashedGaussianActor,
+    StateDependentSquashedActor,
+)
 from drlzoo.nets.critics import DiscreteQNetwork, QEnsemble, dueling_aggregate, mlp_torso
 from drlzoo.nets.dynamics import DynamicsEnsemble
 from drlzoo.nets.mlp import mlp
@@ -13,6 +17,7 @@ __all__ = [
     "NAFNetwork",
     "QEnsemble",
     "SquashedGaussianActor",
+    "StateDependentSquashedActor",
     "dueling_aggregate",
     "mlp",
     "mlp_torso",

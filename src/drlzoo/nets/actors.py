@@ -66,3 +66,79 @@ class SquashedGaussianActor(nn.Module):
             eps = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
         pre_tanh = mean + log_std.exp() * eps
         return torch.tanh(pre_tanh), squashed_gaussian_log_prob(eps, log_std, pre_tanh)
+
+    def greedy(self, obs: Tensor) -> Tensor:
+        """``tanh(mean(s))``, the action of ``deterministic=True`` (export's form)."""
+        return torch.tanh(self.head(self.trunk(obs))[..., : self.act_dim])
+
+
+class StateDependentSquashedActor(nn.Module):
+    """SAC with gSDE (Raffin, Kober & Stulp 2022, "Smooth Exploration for Robotic
+    Reinforcement Learning", Sec. 3; SB3's SAC with ``use_sde``):
+
+        a = tanh(u),   u = mu(s) + theta^T z(s),   theta_ij ~ N(0, sigma_ij^2),
+
+    ``z(s)`` the trunk's last hidden features (detached, as SB3's ``learn_features=False``),
+    ``sigma = exp(log_std)`` a learned ``(features, act_dim)`` matrix. For a given ``s``, ``u``
+    is Gaussian with ``sigma_j(s)^2 = sum_i z_i^2 sigma_ij^2 + 1e-6`` (SB3's floor), which
+    gives ``log pi(a|s)`` with the tanh correction of ``squashed_gaussian_log_prob``.
+
+    ``forward`` (the updates) draws a fresh ``theta`` per call, reparameterised
+    (``theta = sigma * eps``) so the actor loss trains ``log_std``; SB3 draws one per
+    gradient step, shared by the target's and the actor loss's actions. ``explore`` (acting)
+    uses the held ``theta`` that ``resample`` draws, so consecutive actions get the same
+    smooth, state-dependent push. The mean is clipped to [-2, 2] (SB3's ``clip_mean``) so
+    that ``tanh`` does not saturate.
+    """
+
+    CLIP_MEAN = 2.0
+    VARIANCE_FLOOR = 1e-6
+    theta: Tensor
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden_sizes: Sequence[int],
+                 log_std_init: float) -> None:
+        super().__init__()
+        self.trunk = mlp(obs_dim, hidden_sizes[-1], hidden_sizes[:-1], output_activation=nn.ReLU,
+                         head=False)
+        self.head = OutputLinear(hidden_sizes[-1], act_dim)  # the mean
+        self.log_std = nn.Parameter(torch.full((hidden_sizes[-1], act_dim), log_std_init))
+        self.register_buffer("theta", torch.zeros(hidden_sizes[-1], act_dim))
+        self.act_dim = act_dim
+
+    def _features_and_mean(self, obs: Tensor) -> tuple[Tensor, Tensor]:
+        z = self.trunk(obs)
+        return z.detach(), self.head(z).clamp(-self.CLIP_MEAN, self.CLIP_MEAN)
+
+    def _squashed(self, z: Tensor, mean: Tensor, theta: Tensor) -> tuple[Tensor, Tensor]:
+        noise = z @ theta
+        std = (z.pow(2) @ (2 * self.log_std).exp() + self.VARIANCE_FLOOR).sqrt()
+        pre_tanh = mean + noise
+        return torch.tanh(pre_tanh), squashed_gaussian_log_prob(noise / std, std.log(), pre_tanh)
+
+    def forward(
+        self, obs: Tensor, deterministic: bool = False, generator: torch.Generator | None = None
+    ) -> tuple[Tensor, Tensor]:
+        """Returns ``(action, log_prob)`` with a fresh ``theta``; deterministic mode returns
+        ``tanh(mu(s))``."""
+        z, mean = self._features_and_mean(obs)
+        if deterministic:
+            eps = torch.zeros_like(self.log_std)
+        else:
+            eps = torch.randn(self.log_std.shape, generator=generator, device=obs.device,
+                              dtype=self.log_std.dtype)
+        return self._squashed(z, mean, self.log_std.exp() * eps)
+
+    def explore(self, obs: Tensor) -> Tensor:
+        """The exploring action with the held ``theta``."""
+        z, mean = self._features_and_mean(obs)
+        return torch.tanh(mean + z @ self.theta)
+
+    @torch.no_grad()
+    def resample(self, generator: torch.Generator | None) -> None:
+        """A fresh held ``theta ~ N(0, sigma^2)`` for ``explore``."""
+        eps = torch.randn(self.theta.shape, generator=generator, device=self.theta.device)
+        self.theta.copy_(eps * self.log_std.exp())
+
+    def greedy(self, obs: Tensor) -> Tensor:
+        """``tanh(mu(s))``, the action of ``deterministic=True``."""
+        return torch.tanh(self._features_and_mean(obs)[1])

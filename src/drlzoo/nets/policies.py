@@ -4,6 +4,8 @@
 - ``DiagGaussianPolicy``: a state-dependent mean and a *state-independent* log-std
   parameter (as in TRPO, Schulman et al. 2015, Sec. 8, and A3C's continuous variant), so the
   exploration noise is learned but not a function of the state.
+- ``StateDependentGaussianPolicy``: gSDE (Raffin et al. 2022), exploration noise that is a
+  held random linear function of the policy's last hidden features (``algo.use_sde``).
 - ``ValueHead``: ``V(s)``.
 
 Sampling takes an explicit ``torch.Generator`` so that an agent's actions are reproducible
@@ -142,6 +144,105 @@ class DiagGaussianPolicy(nn.Module):
         quarter of an evaluation step of a 256-256 MLP (issue 18)."""
         out: Tensor = self.mean(obs)
         return out
+
+
+class StateDependentGaussianPolicy(nn.Module):
+    """Generalized state-dependent exploration, gSDE (Raffin, Kober & Stulp 2022, "Smooth
+    Exploration for Robotic Reinforcement Learning", CoRL 2021, Sec. 3): the noise is a
+    linear function of the policy's own last hidden features ``z(s)``,
+
+        a = mu(s) + theta^T z(s),   theta_ij ~ N(0, sigma_ij^2),
+
+    with ``theta`` drawn afresh only every few steps (``resample``), so consecutive actions
+    get the same, smoothly state-varying push instead of white noise; ``sigma`` is a learned
+    ``(features, act_dim)`` matrix (``log_std``, SB3's ``full_std``). For a given ``s`` the
+    action is Gaussian with per-dimension variance
+
+        sigma_j(s)^2 = sum_i z_i(s)^2 sigma_ij^2 (+ 1e-6, SB3's floor),
+
+    which is the distribution the log-probabilities, entropies and KL divergences use. As in
+    SB3 (``learn_features=False``) the variance sees ``z`` detached: the features learn only
+    through the mean. One ``theta`` per env (``n_envs``); a batch of another size (a
+    stochastic evaluation) samples the state-dependent Gaussian directly.
+    """
+
+    VARIANCE_FLOOR = 1e-6
+    theta: Tensor
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden_sizes: Sequence[int],
+                 activation: type[nn.Module] = nn.Tanh, log_std_init: float = 0.0,
+                 n_envs: int = 1) -> None:
+        super().__init__()
+        # The same network as DiagGaussianPolicy's mean (init, export, greedy unchanged);
+        # z(s) is the output of its last hidden layer.
+        self.mean = mlp(obs_dim, act_dim, hidden_sizes, activation)
+        features = hidden_sizes[-1] if hidden_sizes else obs_dim
+        self.log_std = nn.Parameter(torch.full((features, act_dim), log_std_init))
+        # theta per env: drawn by ``resample``, not saved (see RolloutActor.step).
+        self.register_buffer("theta", torch.zeros(n_envs, features, act_dim), persistent=False)
+
+    def features_and_mean(self, obs: Tensor) -> tuple[Tensor, Tensor]:
+        """``(z(s) detached, mu(s))`` in one pass through the mean network."""
+        layers = list(self.mean._modules.values())
+        x = obs
+        for layer in layers[:-1]:
+            x = layer.forward(x)
+        return x.detach(), layers[-1].forward(x)
+
+    def std(self, z: Tensor) -> Tensor:
+        """``sigma_j(s) = sqrt(sum_i z_i^2 sigma_ij^2 + 1e-6)``."""
+        return (z.pow(2) @ (2 * self.log_std).exp() + self.VARIANCE_FLOOR).sqrt()
+
+    @torch.no_grad()
+    def resample(self, generator: torch.Generator | None) -> None:
+        """A fresh ``theta ~ N(0, sigma^2)`` for every env."""
+        eps = torch.randn(self.theta.shape, generator=generator, device=self.theta.device)
+        self.theta.copy_(eps * self.log_std.exp())
+
+    def distribution(self, obs: Tensor) -> Distribution:
+        z, mean = self.features_and_mean(obs)
+        return Independent(Normal(mean, self.std(z), validate_args=False), 1,
+                           validate_args=False)
+
+    def sample_with_log_prob(
+        self, obs: Tensor, generator: torch.Generator | None
+    ) -> tuple[Tensor, Tensor]:
+        """The rollout step: ``a = mu(s) + theta_env^T z(s)`` with each env's held ``theta``,
+        and ``log N(a; mu(s), sigma(s)^2)`` summed over action dims."""
+        z, mean = self.features_and_mean(obs)
+        noise = torch.bmm(z.unsqueeze(1), self.theta).squeeze(1)
+        std = self.std(z)
+        logp = (-0.5 * (noise / std).pow(2) - std.log()).sum(-1) - 0.5 * mean.shape[-1] * _LOG_2PI
+        return mean + noise, logp
+
+    def log_prob_entropy(self, obs: Tensor, actions: Tensor) -> tuple[Tensor, Tensor]:
+        """``(log pi(a|s), H[pi(.|s)])`` per sample, of the state-dependent Gaussian:
+        ``H = sum_j (1/2 + 1/2 log(2 pi) + log sigma_j(s))``."""
+        z, mean = self.features_and_mean(obs)
+        std = self.std(z)
+        log_std = std.log()
+        log_prob = -((actions - mean) ** 2) / (2 * std**2) - log_std - _LOG_SQRT_2PI
+        entropy = 0.5 + 0.5 * math.log(2 * math.pi) + log_std
+        return log_prob.sum(-1), entropy.sum(-1)
+
+    def sample(self, dist: Distribution, generator: torch.Generator | None) -> Tensor:
+        assert isinstance(dist, Independent) and isinstance(dist.base_dist, Normal)
+        normal = dist.base_dist
+        eps = torch.randn(normal.loc.shape, generator=generator, device=normal.loc.device)
+        return normal.loc + normal.scale * eps
+
+    def mode(self, dist: Distribution) -> Tensor:
+        assert isinstance(dist, Independent) and isinstance(dist.base_dist, Normal)
+        return dist.base_dist.loc
+
+    def greedy(self, obs: Tensor) -> Tensor:
+        """The deterministic action, the mean ``mu(s)``."""
+        out: Tensor = self.mean(obs)
+        return out
+
+
+# A policy head of the on-policy family, for either action space.
+Policy = CategoricalPolicy | DiagGaussianPolicy | StateDependentGaussianPolicy
 
 
 class ValueHead(nn.Module):
