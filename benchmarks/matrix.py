@@ -37,7 +37,12 @@ from pathlib import Path
 from typing import NamedTuple
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from benchmarks.common import load_records, provenance_lines, train_and_record
+from benchmarks.common import (
+    RunningElsewhere,
+    load_records,
+    provenance_lines,
+    train_and_record,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = ROOT / "configs"
@@ -189,7 +194,8 @@ def write_report(pairs: list[Pair], argv: list[str], results: Path = RESULTS) ->
         *provenance_lines("matrix.py", argv, runs),
         "- Each run: `python -m drlzoo.train algo=<algo> env=<Env> seed=<k>`, the shipped "
         "settings with the tuned file `configs/tuned/<algo>_<Env>.yaml` (SB3 rl-zoo's entry "
-        "translated; each file says where it is not exactly rl-zoo's, e.g. no gSDE) and its "
+        "translated; each file says where it is not exactly rl-zoo's, e.g. A2C's lr "
+        "schedule) and its "
         "`total_steps`, rl-zoo's `n_timesteps`",
         "- Final: the deterministic evaluation at the last step (10 episodes), per seed and "
         "the median over seeds. Steps: the budget (on-policy runs end with a whole rollout; "
@@ -288,6 +294,9 @@ def main() -> None:
             pr, s = futures[fut]
             try:
                 sm = fut.result()["summary"]
+            except RunningElsewhere as err:  # a second invocation (the other core) has it
+                print(f"{pr.algo} {pr.env} seed {s}: skipped, {err}", flush=True)
+                continue
             except RuntimeError as err:  # a failed run: the others go on
                 failed.append(f"{pr.algo} {pr.env} seed {s}")
                 print(f"{pr.algo} {pr.env} seed {s} FAILED: {err}", flush=True)
