@@ -161,6 +161,15 @@ def check_action_noise(noise: str, noise_std: float, ou_theta: float,
     require_probability("algo", ou_theta=ou_theta)
 
 
+def gsde_redraw_due(count: int, period: int, sample_freq: int) -> bool:
+    """gSDE's noise schedule (SB3's): with ``count`` exploring steps taken so far, is a new
+    noise matrix due now? At the first step of every ``period`` steps (an on-policy rollout's
+    ``n_steps``, an off-policy collection's ``train_freq``) and, with ``sample_freq`` >= 1,
+    every ``sample_freq`` steps within them (-1: only at the first)."""
+    k = count % period
+    return k == 0 or (sample_freq > 0 and k % sample_freq == 0)
+
+
 def ou_exploration(
     action: Tensor, ou_state: Tensor, theta: float, sigma: float,
     generator: torch.Generator | None,

@@ -15,6 +15,7 @@ from torch import Tensor, nn
 
 from drlzoo.agents.common import (
     check_hidden_sizes,
+    gsde_redraw_due,
     load_parts,
     make_generator,
     obs_normalizer,
@@ -195,9 +196,7 @@ class RolloutActor:
         rollout boundaries, where a fresh agent's count of 0 is a rollout's first step, so
         the matrices need not be saved: they are redrawn there from the saved generator."""
         assert isinstance(self.policy, StateDependentGaussianPolicy)
-        k = self.rollout_steps % self.cfg.n_steps
-        freq = self.cfg.sde_sample_freq
-        if k == 0 or (freq > 0 and k % freq == 0):
+        if gsde_redraw_due(self.rollout_steps, self.cfg.n_steps, self.cfg.sde_sample_freq):
             self.policy.resample(self.generator)
         self.rollout_steps += 1
 

@@ -35,6 +35,7 @@ from drlzoo.agents.common import (
     bellman_target,
     box_dims,
     frozen,
+    gsde_redraw_due,
     load_parts,
     make_generator,
     optimize,
@@ -120,9 +121,7 @@ class SAC:
         ``train_freq`` steps of collection (SB3 redraws it as each ``collect_rollouts``
         starts) and, with ``sde_sample_freq``, every that many steps within them."""
         assert isinstance(self.actor, StateDependentSquashedActor)
-        k = self.explore_steps % self.cfg.train_freq
-        freq = self.cfg.sde_sample_freq
-        if k == 0 or (freq > 0 and k % freq == 0):
+        if gsde_redraw_due(self.explore_steps, self.cfg.train_freq, self.cfg.sde_sample_freq):
             self.actor.resample(self.generator)
         self.explore_steps += 1
         return self.actor.explore(obs)

@@ -91,7 +91,31 @@ class CategoricalPolicy(nn.Module):
         return self.mode(self.distribution(obs))
 
 
-class DiagGaussianPolicy(nn.Module):
+class _GaussianHead(nn.Module):
+    """Sampling, mode and greedy action shared by the two Gaussian heads: each has a
+    ``mean`` network and builds ``Independent(Normal(mean, scale))`` in ``distribution``."""
+
+    mean: MLP
+
+    def sample(self, dist: Distribution, generator: torch.Generator | None) -> Tensor:
+        assert isinstance(dist, Independent) and isinstance(dist.base_dist, Normal)
+        normal = dist.base_dist
+        eps = torch.randn(normal.loc.shape, generator=generator, device=normal.loc.device)
+        return normal.loc + normal.scale * eps
+
+    def mode(self, dist: Distribution) -> Tensor:
+        assert isinstance(dist, Independent) and isinstance(dist.base_dist, Normal)
+        return dist.base_dist.loc
+
+    def greedy(self, obs: Tensor) -> Tensor:
+        """The deterministic action, the mean ``mu(s)``: ``mode(distribution(obs))`` without
+        the scale and the two distribution objects, which at batch 1 cost a quarter of an
+        evaluation step of a 256-256 MLP (issue 18)."""
+        out: Tensor = self.mean(obs)
+        return out
+
+
+class DiagGaussianPolicy(_GaussianHead):
     def __init__(self, obs_dim: int, act_dim: int, hidden_sizes: Sequence[int],
                  activation: type[nn.Module] = nn.Tanh, log_std_init: float = 0.0,
                  torso: Torso | None = None) -> None:
@@ -128,25 +152,8 @@ class DiagGaussianPolicy(nn.Module):
         entropy = 0.5 + 0.5 * math.log(2 * math.pi) + torch.log(scale)
         return log_prob.sum(-1), entropy.sum(-1)
 
-    def sample(self, dist: Distribution, generator: torch.Generator | None) -> Tensor:
-        assert isinstance(dist, Independent) and isinstance(dist.base_dist, Normal)
-        normal = dist.base_dist
-        eps = torch.randn(normal.loc.shape, generator=generator, device=normal.loc.device)
-        return normal.loc + normal.scale * eps
 
-    def mode(self, dist: Distribution) -> Tensor:
-        assert isinstance(dist, Independent) and isinstance(dist.base_dist, Normal)
-        return dist.base_dist.loc
-
-    def greedy(self, obs: Tensor) -> Tensor:
-        """The deterministic action, the mean ``mu(s)``: ``mode(distribution(obs))`` without
-        the exp of the log-std and the two distribution objects, which at batch 1 cost a
-        quarter of an evaluation step of a 256-256 MLP (issue 18)."""
-        out: Tensor = self.mean(obs)
-        return out
-
-
-class StateDependentGaussianPolicy(nn.Module):
+class StateDependentGaussianPolicy(_GaussianHead):
     """Generalized state-dependent exploration, gSDE (Raffin, Kober & Stulp 2022, "Smooth
     Exploration for Robotic Reinforcement Learning", CoRL 2021, Sec. 3): the noise is a
     linear function of the policy's own last hidden features ``z(s)``,
@@ -224,21 +231,6 @@ class StateDependentGaussianPolicy(nn.Module):
         log_prob = -((actions - mean) ** 2) / (2 * std**2) - log_std - _LOG_SQRT_2PI
         entropy = 0.5 + 0.5 * math.log(2 * math.pi) + log_std
         return log_prob.sum(-1), entropy.sum(-1)
-
-    def sample(self, dist: Distribution, generator: torch.Generator | None) -> Tensor:
-        assert isinstance(dist, Independent) and isinstance(dist.base_dist, Normal)
-        normal = dist.base_dist
-        eps = torch.randn(normal.loc.shape, generator=generator, device=normal.loc.device)
-        return normal.loc + normal.scale * eps
-
-    def mode(self, dist: Distribution) -> Tensor:
-        assert isinstance(dist, Independent) and isinstance(dist.base_dist, Normal)
-        return dist.base_dist.loc
-
-    def greedy(self, obs: Tensor) -> Tensor:
-        """The deterministic action, the mean ``mu(s)``."""
-        out: Tensor = self.mean(obs)
-        return out
 
 
 # A policy head of the on-policy family, for either action space.
