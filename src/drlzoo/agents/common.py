@@ -170,6 +170,13 @@ def gsde_redraw_due(count: int, period: int, sample_freq: int) -> bool:
     return k == 0 or (sample_freq > 0 and k % sample_freq == 0)
 
 
+def check_sde_sample_freq(sample_freq: int, minus_one_means: str) -> None:
+    """``algo.sde_sample_freq``: -1 (redraw only at each period's start) or >= 1."""
+    if not (sample_freq == -1 or sample_freq >= 1):
+        raise ConfigError(f"algo.sde_sample_freq must be -1 ({minus_one_means}) or >= 1, "
+                          f"got {sample_freq}")
+
+
 def ou_exploration(
     action: Tensor, ou_state: Tensor, theta: float, sigma: float,
     generator: torch.Generator | None,
@@ -190,15 +197,17 @@ def make_generator(seed: int, device: torch.device) -> torch.Generator:
 
 
 class ActionNoise:
-    """A deterministic policy's exploration in [-1, 1] (DDPG, NAF): Gaussian or OU noise
+    """A deterministic policy's exploration in [-1, 1] (DDPG, NAF, TD3): Gaussian or OU noise
     (``noise``, checked by ``check_action_noise``) added to its action, drawn from its own
     seeded generator. Its state (generator and OU process) goes into the agent's checkpoint
     under the keys ``generator`` and ``ou_state``."""
 
     def __init__(self, noise: str, std: float, ou_theta: float, act_dim: int,
-                 device: torch.device, seed: int) -> None:
+                 device: torch.device, seed: int,
+                 generator: torch.Generator | None = None) -> None:
         self.noise, self.std, self.ou_theta = noise, std, ou_theta
-        self.generator = make_generator(seed, device)
+        # ``generator``: the owner's own (TD3 draws its target smoothing from the same one).
+        self.generator = make_generator(seed, device) if generator is None else generator
         self.ou_state = torch.zeros(act_dim, device=device)
 
     def reset(self, evaluation: bool = False) -> None:
@@ -216,7 +225,9 @@ class ActionNoise:
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.generator.set_state(state["generator"])
-        self.ou_state.copy_(state["ou_state"])
+        # TD3's checkpoints written before its algo.noise existed hold no OU state.
+        if "ou_state" in state:
+            self.ou_state.copy_(state["ou_state"])
 
 
 def save_parts(owner: object, names: Iterable[str]) -> dict[str, Any]:

@@ -15,6 +15,7 @@ from torch import Tensor, nn
 
 from drlzoo.agents.common import (
     check_hidden_sizes,
+    check_sde_sample_freq,
     gsde_redraw_due,
     load_parts,
     make_generator,
@@ -63,9 +64,7 @@ class OnPolicyConfig(AlgoConfig):
         if self.vector not in ("sync", "async"):
             raise ConfigError(f"algo.vector must be sync or async, got {self.vector!r}")
         check_hidden_sizes(self.hidden_sizes)
-        if not (self.sde_sample_freq == -1 or self.sde_sample_freq >= 1):
-            raise ConfigError("algo.sde_sample_freq must be -1 (once per rollout) or >= 1, "
-                              f"got {self.sde_sample_freq}")
+        check_sde_sample_freq(self.sde_sample_freq, "once per rollout")
 
 
 def is_image(obs_space: gym.Space) -> bool:

@@ -34,6 +34,7 @@ from drlzoo.agents.common import (
     adam,
     bellman_target,
     box_dims,
+    check_sde_sample_freq,
     frozen,
     gsde_redraw_due,
     load_parts,
@@ -44,7 +45,6 @@ from drlzoo.agents.common import (
 )
 from drlzoo.buffers import Batch
 from drlzoo.config import require_positive
-from drlzoo.errors import ConfigError
 from drlzoo.nets import QEnsemble, SquashedGaussianActor, StateDependentSquashedActor
 from drlzoo.ops.targets import make_target, soft_update_
 
@@ -66,9 +66,7 @@ class SACConfig(OffPolicyConfig):
         super().check()
         require_positive("algo", actor_lr=self.actor_lr, critic_lr=self.critic_lr,
                          alpha_lr=self.alpha_lr, init_alpha=self.init_alpha)
-        if not (self.sde_sample_freq == -1 or self.sde_sample_freq >= 1):
-            raise ConfigError("algo.sde_sample_freq must be -1 (every algo.train_freq steps) "
-                              f"or >= 1, got {self.sde_sample_freq}")
+        check_sde_sample_freq(self.sde_sample_freq, "every algo.train_freq steps")
 
 
 class SAC:

@@ -25,16 +25,15 @@ from omegaconf import MISSING
 from torch import Tensor
 
 from drlzoo.agents.common import (
+    ActionNoise,
     OffPolicyConfig,
     adam,
     bellman_target,
     box_dims,
     check_action_noise,
-    gaussian_exploration,
     load_parts,
     make_generator,
     optimize,
-    ou_exploration,
     save_parts,
     weighted_td_loss,
 )
@@ -97,12 +96,12 @@ class TD3:
         self.critic_opt = adam(self.critic.parameters(), cfg.critic_lr)
         self.generator = make_generator(seed, device)
         self.updates = 0
-        self.ou_state = torch.zeros(act_dim, device=device)  # the OU process (noise=ou)
+        self.exploration = ActionNoise(cfg.noise, cfg.exploration_noise, cfg.ou_theta, act_dim,
+                                       device, seed, generator=self.generator)
 
     def reset(self, evaluation: bool = False) -> None:
         """A training episode restarts the OU process; Gaussian noise has no state."""
-        if not evaluation:
-            self.ou_state.zero_()
+        self.exploration.reset(evaluation)
 
     def set_progress(self, fraction: float) -> None:
         """No schedules: every coefficient is constant (or learned, like SAC's alpha)."""
@@ -110,12 +109,7 @@ class TD3:
     @torch.no_grad()
     def act(self, obs: Tensor, deterministic: bool = False) -> Tensor:
         action = self.actor(obs)
-        if deterministic:
-            return action
-        if self.cfg.noise == "ou":
-            return ou_exploration(action, self.ou_state, self.cfg.ou_theta,
-                                  self.cfg.exploration_noise, self.generator)
-        return gaussian_exploration(action, self.cfg.exploration_noise, self.generator)
+        return action if deterministic else self.exploration(action)
 
     def critic_loss(self, batch: Batch) -> tuple[Tensor, Tensor, Tensor]:
         cfg = self.cfg
@@ -152,15 +146,11 @@ class TD3:
     def state_dict(self) -> dict[str, Any]:
         return {
             **save_parts(self, self.PARTS),
-            "generator": self.generator.get_state(),
+            **self.exploration.state_dict(),  # the shared generator and the OU state
             "updates": self.updates,
-            "ou_state": self.ou_state.clone(),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         load_parts(self, state, self.PARTS)
-        self.generator.set_state(state["generator"])
+        self.exploration.load_state_dict(state)
         self.updates = int(state["updates"])
-        # Checkpoints written before algo.noise existed hold no OU state: Gaussian runs.
-        if "ou_state" in state:
-            self.ou_state.copy_(state["ou_state"])

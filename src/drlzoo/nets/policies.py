@@ -183,6 +183,10 @@ class StateDependentGaussianPolicy(_GaussianHead):
         # The same network as DiagGaussianPolicy's mean (init, export, greedy unchanged);
         # z(s) is the output of its last hidden layer.
         self.mean = mlp(obs_dim, act_dim, hidden_sizes, activation)
+        # The mean network's layers, split once (not per acting step): the hidden ones give z.
+        # A plain tuple, so the layers are not registered a second time as submodules.
+        *hidden, out = self.mean._modules.values()
+        self._layers = (tuple(hidden), out)
         features = hidden_sizes[-1] if hidden_sizes else obs_dim
         self.log_std = nn.Parameter(torch.full((features, act_dim), log_std_init))
         # theta per env: drawn by ``resample``, not saved (see RolloutActor.step).
@@ -190,11 +194,11 @@ class StateDependentGaussianPolicy(_GaussianHead):
 
     def features_and_mean(self, obs: Tensor) -> tuple[Tensor, Tensor]:
         """``(z(s) detached, mu(s))`` in one pass through the mean network."""
-        layers = list(self.mean._modules.values())
+        hidden, out = self._layers
         x = obs
-        for layer in layers[:-1]:
+        for layer in hidden:
             x = layer.forward(x)
-        return x.detach(), layers[-1].forward(x)
+        return x.detach(), out.forward(x)
 
     def std(self, z: Tensor) -> Tensor:
         """``sigma_j(s) = sqrt(sum_i z_i^2 sigma_ij^2 + 1e-6)``."""

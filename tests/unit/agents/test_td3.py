@@ -207,26 +207,27 @@ def test_ou_exploration_is_the_ou_process_by_hand_restarted_by_each_training_epi
     for _ in range(3):
         x = (1.0 - theta) * x + sigma * torch.randn(x.shape, generator=g)
         assert torch.allclose(agent.act(obs), (mu + x).clamp(-1.0, 1.0), atol=1e-6)
-    kept = agent.ou_state.clone()
+    kept = agent.exploration.ou_state.clone()
     assert kept.abs().sum() > 0
     agent.reset(evaluation=True)
-    assert torch.equal(agent.ou_state, kept)
+    assert torch.equal(agent.exploration.ou_state, kept)
     resumed = make_agent(noise="ou", ou_theta=theta, exploration_noise=sigma)
     resumed.load_state_dict(copy.deepcopy(agent.state_dict()))
-    assert torch.equal(resumed.ou_state, kept)
+    assert torch.equal(resumed.exploration.ou_state, kept)
     assert torch.equal(resumed.act(obs), agent.act(obs))
     agent.reset()
-    assert torch.equal(agent.ou_state, torch.zeros_like(kept))
+    assert torch.equal(agent.exploration.ou_state, torch.zeros_like(kept))
 
 
 def test_gaussian_exploration_keeps_no_state_and_old_checkpoints_load() -> None:
     agent = make_agent()
     g = generator_copy(agent.generator)
     obs = torch.randn(2, 3)
+    act_dim = agent.exploration.ou_state.shape[0]
     expected = (actor_by_hand(agent.actor, obs)
-                + 0.1 * torch.randn((2, agent.ou_state.shape[0]), generator=g)).clamp(-1, 1)
+                + 0.1 * torch.randn((2, act_dim), generator=g)).clamp(-1, 1)
     assert torch.allclose(agent.act(obs), expected, atol=1e-6)
-    assert torch.equal(agent.ou_state, torch.zeros_like(agent.ou_state))
+    assert torch.equal(agent.exploration.ou_state, torch.zeros_like(agent.exploration.ou_state))
     old = {k: v for k, v in agent.state_dict().items() if k != "ou_state"}
     make_agent().load_state_dict(copy.deepcopy(old))  # written before algo.noise existed
 
