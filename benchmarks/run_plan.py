@@ -22,6 +22,12 @@ SIGTERM or SIGINT to the queue is passed on as SIGTERM to every running command'
 group, so each training run writes its checkpoint and marks itself interrupted, which is
 what lets the next session resume it rather than restart it; the queue then waits for them
 and exits 143 (130 for SIGINT). Each command's output goes to ``<log-dir>/<line>.log``.
+
+Lane k owns one core: its commands are pinned to the k-th CPU the queue itself may run on
+(``os.sched_setaffinity``, inherited by everything the command starts), so a lane that frees
+never puts its next command on the core the other lane's command is using. ``--no-pin``
+leaves the affinity alone (and a plan line may still pin itself with ``taskset``); with more
+lanes than CPUs the queue does not pin and says so.
 """
 
 from __future__ import annotations
@@ -33,6 +39,7 @@ import signal
 import subprocess
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -54,6 +61,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--lanes", type=int, default=2, help="commands at a time (one per core)")
     p.add_argument("--log-dir", type=Path, default=ROOT / "runs" / "plan")
     p.add_argument("--dry-run", action="store_true", help="print the plan and exit")
+    p.add_argument("--no-pin", action="store_true",
+                   help="do not pin lane k's commands to the k-th CPU")
     args = p.parse_args(argv)
     if args.lanes < 1:
         p.error(f"--lanes must be at least 1, got {args.lanes}")
@@ -65,6 +74,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{number:4d}  {command}")
         return 0
     args.log_dir.mkdir(parents=True, exist_ok=True)
+    cpus = sorted(os.sched_getaffinity(0))
+    pin = not args.no_pin and args.lanes <= len(cpus)
+    if not args.no_pin and not pin:
+        print(f"{args.lanes} lanes on {len(cpus)} CPUs: commands are not pinned", flush=True)
 
     stopping: list[int] = []
 
@@ -82,23 +95,32 @@ def main(argv: list[str] | None = None) -> int:
         return [(n, c) for n, c in plan if c not in started]
 
     running: dict[subprocess.Popen[bytes], tuple[int, str]] = {}
+    lanes: dict[subprocess.Popen[bytes], int] = {}
     failed: list[str] = []
     while (running or pending()) and not stopping:
         while len(running) < args.lanes and (todo := pending()):
             number, command = todo[0]
+            lane = min(set(range(args.lanes)) - set(lanes.values()))
+            cpu = {cpus[lane]} if pin else None
             started.add(command)
             # The child keeps its own copy of the log's descriptor; ours closes at once.
             with (args.log_dir / f"line{number}.log").open("ab") as log:
                 log.write(f"\n# {time.strftime('%Y-%m-%d %H:%M:%S')} $ {command}\n".encode())
                 log.flush()
                 # A process group per command: the stop signal reaches all it starts.
-                proc = subprocess.Popen(["bash", "-c", command], cwd=ROOT, stdout=log,
-                                        stderr=subprocess.STDOUT, start_new_session=True)
+                proc = subprocess.Popen(
+                    ["bash", "-c", command], cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
+                    start_new_session=True,
+                    preexec_fn=None if cpu is None else partial(os.sched_setaffinity, 0, cpu))
             running[proc] = (number, command)
-            print(f"{time.strftime('%H:%M:%S')} start line {number}: {command}", flush=True)
+            lanes[proc] = lane
+            where = f" CPU {cpus[lane]}:" if pin else ""
+            print(f"{time.strftime('%H:%M:%S')}{where} start line {number}: {command}",
+                  flush=True)
         time.sleep(1.0)
         for proc in [q for q in running if q.poll() is not None]:
             number, command = running.pop(proc)
+            del lanes[proc]
             print(f"{time.strftime('%H:%M:%S')} line {number} exit {proc.returncode}",
                   flush=True)
             if proc.returncode != 0:

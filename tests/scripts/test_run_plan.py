@@ -5,11 +5,14 @@ training run checkpoints) and that the queue waits for it before exiting."""
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "benchmarks" / "run_plan.py"
@@ -92,3 +95,32 @@ def test_no_benchmark_script_shadows_a_standard_library_module() -> None:
     names = {p.stem for p in (ROOT / "benchmarks").glob("*.py")} | {
         p.stem for p in (ROOT / "scripts").glob("*.py")}
     assert not names & set(sys.stdlib_module_names)
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="needs 2 CPUs")
+def test_each_lane_owns_a_cpu_and_a_freed_lane_keeps_its_cpu(tmp_path: Path) -> None:
+    # Line 1 ends at once; line 2 holds the other lane until `go`; line 3 takes the lane
+    # line 1 freed, so it must run on line 1's CPU and never on line 2's.
+    go = tmp_path / "go"
+    cpus = "python -c 'import os; print(*sorted(os.sched_getaffinity(0)))'"
+    plan = tmp_path / "plan.txt"
+    plan.write_text(f"{cpus} > {tmp_path}/a\n"
+                    f"{cpus} > {tmp_path}/b; while [ ! -e {go} ]; do sleep 0.1; done\n"
+                    f"{cpus} > {tmp_path}/c; touch {go}\n")
+    proc = run_queue(plan, tmp_path / "logs", "--lanes", "2")
+    stdout, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 0
+    first, second = sorted(os.sched_getaffinity(0))[:2]
+    seen = {k: (tmp_path / k).read_text().split() for k in "abc"}
+    assert seen == {"a": [str(first)], "b": [str(second)], "c": [str(first)]}
+    assert f"CPU {first}: start line 3:" in stdout
+
+
+def test_no_pin_leaves_the_affinity_alone(tmp_path: Path) -> None:
+    plan = tmp_path / "plan.txt"
+    plan.write_text(f"python -c 'import os; print(len(os.sched_getaffinity(0)))' > {tmp_path}/a\n")
+    proc = run_queue(plan, tmp_path / "logs", "--lanes", "1", "--no-pin")
+    stdout, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 0
+    assert (tmp_path / "a").read_text().split() == [str(len(os.sched_getaffinity(0)))]
+    assert "CPU" not in stdout
