@@ -229,9 +229,13 @@ def run_all(jobs: list[tuple[str, Callable[[], dict]]], workers: int,
             report: Callable[[], Path]) -> None:
     """Runs ``jobs`` (a label and a call returning ``train_and_record``'s record each) on
     ``workers`` threads; as each finishes, prints its final evaluation, wall time and rate,
-    and rewrites the benchmark's report with ``report()``."""
+    and rewrites the benchmark's report with ``report()``. With nothing left to run it
+    rewrites the report once, so a finished benchmark's report follows the current code."""
     from concurrent.futures import ThreadPoolExecutor, as_completed
 
+    if not jobs:
+        print(f"report: {report()}", flush=True)
+        return
     with ThreadPoolExecutor(max_workers=workers) as pool:
         futures = {pool.submit(call): label for label, call in jobs}
         for fut in as_completed(futures):

@@ -36,6 +36,7 @@ from benchmarks.common import (
     plot_median_curves,
     provenance_lines,
     run_all,
+    steps_to,
     train_and_record,
 )
 
@@ -56,6 +57,23 @@ ENVS: dict[str, tuple[int, float]] = {
     "HalfCheetah": (100_000, 3000.0),
 }
 
+# Lower marks, reported beside the stated return. HalfCheetah's were added after its runs
+# (2026-12-21): no learner reached 3,000 within 100k steps, so that column could not say
+# whether imagination learns sooner; 500 and 1,000 are marks every DDPG seed passes.
+EARLY_MARKS: dict[str, tuple[float, ...]] = {"HalfCheetah": (500.0, 1000.0)}
+
+
+def early_rows(runs: dict[str, list[dict]], marks: tuple[float, ...]) -> list[str]:
+    """A table of the first evaluation step at or above each mark, per learner and seed."""
+    lines = ["| learner | " + " | ".join(f"first step at ≥ {m:g}, per seed" for m in marks)
+             + " |", "|---|" + "---|" * len(marks)]
+    for learner in LEARNERS:
+        recs = runs.get(learner, [])
+        cells = [", ".join(f"{r['summary']['seed']}: {steps_to(r['eval_curve'], m) or 'never'}"
+                           for r in recs) or "—" for m in marks]
+        lines.append(f"| {learner} | " + " | ".join(cells) + " |")
+    return lines
+
 
 def write_report(name: str, env: str, target: float, argv: list[str]) -> Path:
     runs = load_records(RESULTS / name)
@@ -70,6 +88,9 @@ def write_report(name: str, env: str, target: float, argv: list[str]) -> Path:
         *LEARNER_HEADER.format(target=target).splitlines(),
     ]
     lines += [learner_row(learner, runs.get(learner, []), target) for learner in LEARNERS]
+    if env in EARLY_MARKS:
+        lines += ["", "Earlier marks (chosen after the runs; see `EARLY_MARKS` in naf.py):", "",
+                  *early_rows(runs, EARLY_MARKS[env])]
     png = plot_median_curves(runs, list(LEARNERS), f"{env}: NAF, NAF + imagination, DDPG",
                              RESULTS / f"{name}.png", hline=target)
     lines += ["", f"![eval curves]({png.name})", "",

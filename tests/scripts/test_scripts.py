@@ -180,3 +180,21 @@ def test_matrix_report_puts_each_pair_next_to_its_published_number(tmp_path: Pat
             in md)
     assert "- a3c on CartPole: no budget: it has none" in md
     assert "sac on CartPole" not in md and "| CartPole | sac |" not in md
+
+
+def test_naf_report_gives_each_seeds_first_step_at_the_early_marks() -> None:
+    from benchmarks.naf import early_rows
+
+    def rec(seed: int, curve: list[tuple[int, float]]) -> dict:
+        return {"summary": {"seed": seed}, "eval_curve": curve}
+
+    runs = {"naf": [rec(0, [(2500, 100.0), (5000, 600.0), (7500, 1200.0)]),
+                    rec(1, [(2500, 400.0), (5000, 450.0)])],
+            "ddpg": [rec(0, [(2500, 1000.0)])]}
+    assert early_rows(runs, (500.0, 1000.0)) == [
+        "| learner | first step at ≥ 500, per seed | first step at ≥ 1000, per seed |",
+        "|---|---|---|",
+        "| naf | 0: 5000, 1: never | 0: 7500, 1: never |",
+        "| naf_imagination | — | — |",
+        "| ddpg | 0: 2500 | 0: 2500 |",
+    ]
