@@ -1,6 +1,7 @@
 """Classic-control matrix: every (algo, env) pair at SB3 rl-zoo's budget, 3 seeds; resumable.
 
     python benchmarks/matrix.py --list                     # the planned pairs, no training
+    python benchmarks/matrix.py --report                   # rewrite the report, no training
     python benchmarks/matrix.py --workers 2                # every pair, seeds 0-2
     python benchmarks/matrix.py --algos dqn ppo --envs CartPole Acrobot --seeds 0
 
@@ -93,6 +94,42 @@ PUBLISHED: dict[tuple[str, str], Published] = {
     ("trpo", "MountainCarContinuous"): Published(92.489, 0.355, 50_000, 216),
     ("trpo", "Pendulum"): Published(-174.631, 127.577, 100_000, 217),
 }
+
+
+# The DQN presets have no row of their own in rl-zoo's table; they are held to rl-zoo's DQN.
+DQN_PRESETS = ("double_dqn", "dueling_dqn", "per_dqn")
+
+
+def reference(algo: str, env: str) -> tuple[Published, str] | None:
+    """rl-zoo's number a pair is held to, and whose it is: the pair's own, else (a DQN
+    preset) rl-zoo's DQN on the env; None when there is neither."""
+    if (algo, env) in PUBLISHED:
+        return PUBLISHED[(algo, env)], algo
+    if algo in DQN_PRESETS and ("dqn", env) in PUBLISHED:
+        return PUBLISHED[("dqn", env)], "dqn"
+    return None
+
+
+def bar(pub: Published) -> float:
+    """The lowest median that counts as matching rl-zoo: its mean less one of its standard
+    deviations, or less 5% of |mean| where that is wider. The 5% is for the entries whose
+    std is about 0 (CartPole's 500 ± 0 gives 475, the env's own solved threshold;
+    MountainCarContinuous's 93.5 ± 0.05 gives 88.8, near its threshold of 90)."""
+    return pub.mean - max(pub.std, 0.05 * abs(pub.mean))
+
+
+def verdict(median: float, n_seeds: int, algo: str, env: str, seeds_planned: int = 3) -> str:
+    """``✅``/``❌`` against ``bar`` of the pair's reference; provisional below 3 seeds."""
+    ref = reference(algo, env)
+    if ref is None:
+        return "— (no reference)"
+    pub, whose = ref
+    mark = f"✅ ≥ {bar(pub):.1f}" if median >= bar(pub) else f"❌ < {bar(pub):.1f}"
+    if whose != algo:
+        mark += f" (rl-zoo's {whose})"
+    if n_seeds < seeds_planned:
+        mark += f", {n_seeds} of {seeds_planned} seeds"
+    return mark
 
 
 @dataclass(frozen=True)
@@ -203,10 +240,14 @@ def write_report(pairs: list[Pair], argv: list[str], results: Path = RESULTS) ->
         f"- rl-zoo: `mean_reward ± std_reward` of one trained agent over about 150,000 "
         f"deterministic evaluation steps, at its `n_timesteps` ({ZOO_SOURCE}, the row's line "
         "given); a different protocol from ours, for scale",
+        "- Matches rl-zoo: the median over seeds is at least rl-zoo's mean less its std, or "
+        "less 5% of |mean| where that is wider (for the entries with std ≈ 0: CartPole's 500 "
+        "gives 475, the env's solved threshold); the DQN presets, which have no rl-zoo row, "
+        "against rl-zoo's DQN; provisional until 3 seeds are in",
         "",
         "| env | algo | steps | seeds | final eval, median | per seed | wall time per seed "
-        "| rl-zoo published | source |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| rl-zoo published | source | matches rl-zoo |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for pair in pairs:
         if pair.steps is None:
@@ -218,7 +259,8 @@ def write_report(pairs: list[Pair], argv: list[str], results: Path = RESULTS) ->
         recs = runs.get(f"{pair.algo}_{pair.env}", [])
         steps = f"{pair.steps:,}"
         if not recs:
-            lines.append(f"| {pair.env} | {pair.algo} | {steps} | 0 | — | — | — | {zoo} | {src} |")
+            lines.append(f"| {pair.env} | {pair.algo} | {steps} | 0 | — | — | — | {zoo} | {src} "
+                         "| — |")
             continue
         done = max(r["summary"]["steps_done"] for r in recs)
         if done != pair.steps:
@@ -227,8 +269,10 @@ def write_report(pairs: list[Pair], argv: list[str], results: Path = RESULTS) ->
         per_seed = ", ".join(f"{r['summary']['seed']}: {f:.1f}"
                              for r, f in zip(recs, finals, strict=True))
         walls = ", ".join(duration(r["summary"]["wall_time_s"]) for r in recs)
+        median = statistics.median(finals)
         lines.append(f"| {pair.env} | {pair.algo} | {steps} | {len(recs)} "
-                     f"| {statistics.median(finals):.1f} | {per_seed} | {walls} | {zoo} | {src} |")
+                     f"| {median:.1f} | {per_seed} | {walls} | {zoo} | {src} "
+                     f"| {verdict(median, len(recs), pair.algo, pair.env)} |")
     not_run = [p for p in pairs if p.steps is None and p.why_not is not None
                and not p.why_not.startswith("action space")]
     if not_run:
@@ -271,6 +315,8 @@ def main() -> None:
                    help="eval.every for every run (default: the trainer's, 5,000 steps)")
     p.add_argument("--list", action="store_true",
                    help="print the planned pairs with their budgets and exit (no training)")
+    p.add_argument("--report", action="store_true",
+                   help="rewrite the report from the finished runs' JSONs and exit (no training)")
     p.add_argument("--runs-root", type=Path, default=Path(f"runs/benchmarks/{NAME}"))
     argv = sys.argv[1:]
     args = p.parse_args()
@@ -279,6 +325,9 @@ def main() -> None:
         print_plan(selected, args.seeds)
         return
     everything = plan(sorted(ALGOS), CLASSIC)  # the report covers the whole matrix
+    if args.report:
+        print(f"report: {write_report(everything, argv)}")
+        return
     out_dir = RESULTS / NAME
     out_dir.mkdir(parents=True, exist_ok=True)
     # Seed-major, cheapest first: after a cut every pair has the same seeds done.

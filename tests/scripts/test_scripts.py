@@ -175,8 +175,8 @@ def test_matrix_report_puts_each_pair_next_to_its_published_number(tmp_path: Pat
     md = write_report(pairs, ["--seeds", "0"], results=tmp_path).read_text()
     assert "- Command (latest invocation): `python benchmarks/matrix.py --seeds 0`" in md
     assert ("| CartPole | dqn | 50,000 | 1 | 500.0 | 0: 500.0 | 90 s | 500.0 ± 0.0 at 50k "
-            "| benchmark.md line 77 |") in md
-    assert ("| CartPole | double_dqn | 50,000 | 0 | — | — | — | — (no rl-zoo number) | — |"
+            "| benchmark.md line 77 | ✅ ≥ 475.0, 1 of 3 seeds |") in md
+    assert ("| CartPole | double_dqn | 50,000 | 0 | — | — | — | — (no rl-zoo number) | — | — |"
             in md)
     assert "- a3c on CartPole: no budget: it has none" in md
     assert "sac on CartPole" not in md and "| CartPole | sac |" not in md
@@ -198,3 +198,14 @@ def test_naf_report_gives_each_seeds_first_step_at_the_early_marks() -> None:
         "| naf_imagination | — | — |",
         "| ddpg | 0: 2500 | 0: 2500 |",
     ]
+
+
+def test_matrix_holds_a_pair_to_rl_zoos_mean_less_its_std_or_5_percent() -> None:
+    from benchmarks.matrix import bar, verdict
+
+    assert bar(PUBLISHED[("dqn", "CartPole")]) == 475.0  # 500 ± 0: 5% of 500
+    assert bar(PUBLISHED[("dqn", "Acrobot")]) == pytest.approx(-76.639 - 11.752)  # the std
+    assert verdict(-90.0, 3, "dqn", "Acrobot") == "❌ < -88.4"
+    assert verdict(-80.0, 3, "per_dqn", "Acrobot") == "✅ ≥ -88.4 (rl-zoo's dqn)"
+    assert verdict(480.0, 2, "ppo", "CartPole") == "✅ ≥ 475.0, 2 of 3 seeds"
+    assert verdict(0.0, 3, "a3c", "CartPole") == "— (no reference)"
