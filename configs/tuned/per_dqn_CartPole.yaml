@@ -9,6 +9,15 @@
 # These are its trial 4 (final evaluation 500 on seed 0), checked on
 # seeds 1 and 2: 500 and 173.4 (the dueling preset's choice, the same trial here); the
 # re-run 3-seed table is benchmarks/results/cartpole_50k.md.
+# Not robust across CPUs: on the Zen 4 AMD EPYC (2026-12-21) the classic-control matrix's
+# seeds 0-2 end at 256.0, 307.5, 356.5 (benchmarks/results/matrix_classic.md), though two of
+# them pass 475 on the way (500 at 45k; 500 from 35k to 45k). Tried there, final evaluations
+# at 50k: lr 1e-3 (seeds 0-2: 241.5, 500, 500; fresh seeds 3-5: 264.0, 319.4, 82.1), lr 5.75e-4
+# (rl-zoo's 2.3e-3 / 4, the PER paper's rule; 482.8, 158.9, 181.0), one gradient step every 2
+# env steps instead of rl-zoo's 128 every 256 (seeds 0-5: 500, 296.5, 474.6, 313.0, 235.6,
+# 500).
+# Every setting solves CartPole at some evaluation on most seeds and none holds it to the
+# last, so the file stays as the sweep chose it.
 defaults:
   - dqn_CartPole
   - _self_
