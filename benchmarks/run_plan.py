@@ -94,13 +94,12 @@ def main(argv: list[str] | None = None) -> int:
             plan = read_plan(args.plan)
         return [(n, c) for n, c in plan if c not in started]
 
-    running: dict[subprocess.Popen[bytes], tuple[int, str]] = {}
-    lanes: dict[subprocess.Popen[bytes], int] = {}
+    running: dict[subprocess.Popen[bytes], tuple[int, str, int]] = {}  # line, command, lane
     failed: list[str] = []
     while (running or pending()) and not stopping:
         while len(running) < args.lanes and (todo := pending()):
             number, command = todo[0]
-            lane = min(set(range(args.lanes)) - set(lanes.values()))
+            lane = min(set(range(args.lanes)) - {lane for _, _, lane in running.values()})
             cpu = {cpus[lane]} if pin else None
             started.add(command)
             # The child keeps its own copy of the log's descriptor; ours closes at once.
@@ -112,15 +111,13 @@ def main(argv: list[str] | None = None) -> int:
                     ["bash", "-c", command], cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
                     start_new_session=True,
                     preexec_fn=None if cpu is None else partial(os.sched_setaffinity, 0, cpu))
-            running[proc] = (number, command)
-            lanes[proc] = lane
+            running[proc] = (number, command, lane)
             where = f" CPU {cpus[lane]}:" if pin else ""
             print(f"{time.strftime('%H:%M:%S')}{where} start line {number}: {command}",
                   flush=True)
         time.sleep(1.0)
         for proc in [q for q in running if q.poll() is not None]:
-            number, command = running.pop(proc)
-            del lanes[proc]
+            number, command, _ = running.pop(proc)
             print(f"{time.strftime('%H:%M:%S')} line {number} exit {proc.returncode}",
                   flush=True)
             if proc.returncode != 0:
@@ -129,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
         for proc in running:
             with contextlib.suppress(ProcessLookupError):  # it ended meanwhile
                 os.killpg(proc.pid, signal.SIGTERM)
-        for proc, (number, _) in running.items():
+        for proc, (number, _, _) in running.items():
             proc.wait()
             print(f"{time.strftime('%H:%M:%S')} line {number} stopped (exit {proc.returncode})",
                   flush=True)

@@ -10,6 +10,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from drlzoo.nets.mlp import OutputLinear, mlp
+from drlzoo.nets.policies import gsde_std, resample_gsde_theta
 
 _LOG_2 = math.log(2.0)
 _HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
@@ -92,7 +93,6 @@ class StateDependentSquashedActor(nn.Module):
     """
 
     CLIP_MEAN = 2.0
-    VARIANCE_FLOOR = 1e-6
     theta: Tensor
 
     def __init__(self, obs_dim: int, act_dim: int, hidden_sizes: Sequence[int],
@@ -111,7 +111,7 @@ class StateDependentSquashedActor(nn.Module):
 
     def _squashed(self, z: Tensor, mean: Tensor, theta: Tensor) -> tuple[Tensor, Tensor]:
         noise = z @ theta
-        std = (z.pow(2) @ (2 * self.log_std).exp() + self.VARIANCE_FLOOR).sqrt()
+        std = gsde_std(z, self.log_std)
         pre_tanh = mean + noise
         return torch.tanh(pre_tanh), squashed_gaussian_log_prob(noise / std, std.log(), pre_tanh)
 
@@ -133,11 +133,9 @@ class StateDependentSquashedActor(nn.Module):
         z, mean = self._features_and_mean(obs)
         return torch.tanh(mean + z @ self.theta)
 
-    @torch.no_grad()
     def resample(self, generator: torch.Generator | None) -> None:
         """A fresh held ``theta ~ N(0, sigma^2)`` for ``explore``."""
-        eps = torch.randn(self.theta.shape, generator=generator, device=self.theta.device)
-        self.theta.copy_(eps * self.log_std.exp())
+        resample_gsde_theta(self.theta, self.log_std, generator)
 
     def greedy(self, obs: Tensor) -> Tensor:
         """``tanh(mu(s))``, the action of ``deterministic=True``."""

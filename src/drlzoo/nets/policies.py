@@ -153,6 +153,24 @@ class DiagGaussianPolicy(_GaussianHead):
         return log_prob.sum(-1), entropy.sum(-1)
 
 
+GSDE_VARIANCE_FLOOR = 1e-6  # SB3's, added to gSDE's per-dimension variance
+
+
+def gsde_std(z: Tensor, log_std: Tensor) -> Tensor:
+    """gSDE's per-dimension std for features ``z``: ``sqrt(sum_i z_i^2 sigma_ij^2 + 1e-6)``,
+    ``sigma = exp(log_std)`` the ``(features, act_dim)`` matrix (on-policy and SAC)."""
+    return (z.pow(2) @ (2 * log_std).exp() + GSDE_VARIANCE_FLOOR).sqrt()
+
+
+@torch.no_grad()
+def resample_gsde_theta(theta: Tensor, log_std: Tensor,
+                        generator: torch.Generator | None) -> None:
+    """Fill the held noise matrices ``theta`` (one or one per env) with draws of
+    ``N(0, sigma^2)``."""
+    eps = torch.randn(theta.shape, generator=generator, device=theta.device)
+    theta.copy_(eps * log_std.exp())
+
+
 class StateDependentGaussianPolicy(_GaussianHead):
     """Generalized state-dependent exploration, gSDE (Raffin, Kober & Stulp 2022, "Smooth
     Exploration for Robotic Reinforcement Learning", CoRL 2021, Sec. 3): the noise is a
@@ -173,7 +191,6 @@ class StateDependentGaussianPolicy(_GaussianHead):
     stochastic evaluation) samples the state-dependent Gaussian directly.
     """
 
-    VARIANCE_FLOOR = 1e-6
     theta: Tensor
 
     def __init__(self, obs_dim: int, act_dim: int, hidden_sizes: Sequence[int],
@@ -202,13 +219,11 @@ class StateDependentGaussianPolicy(_GaussianHead):
 
     def std(self, z: Tensor) -> Tensor:
         """``sigma_j(s) = sqrt(sum_i z_i^2 sigma_ij^2 + 1e-6)``."""
-        return (z.pow(2) @ (2 * self.log_std).exp() + self.VARIANCE_FLOOR).sqrt()
+        return gsde_std(z, self.log_std)
 
-    @torch.no_grad()
     def resample(self, generator: torch.Generator | None) -> None:
         """A fresh ``theta ~ N(0, sigma^2)`` for every env."""
-        eps = torch.randn(self.theta.shape, generator=generator, device=self.theta.device)
-        self.theta.copy_(eps * self.log_std.exp())
+        resample_gsde_theta(self.theta, self.log_std, generator)
 
     def distribution(self, obs: Tensor) -> Distribution:
         z, mean = self.features_and_mean(obs)
