@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from benchmarks import rlzoo_here
 from benchmarks.common import (
     RunningElsewhere,
     load_records,
@@ -221,6 +222,18 @@ def run_one(pair: Pair, seed: int, eval_every: int | None, runs_root: Path, out_
                             out_dir / f"{pair.algo}_{pair.env}_seed{seed}.json", workers)
 
 
+def here_cell(here: dict[tuple[str, str], tuple[float, list[dict]]], algo: str,
+              env: str) -> str:
+    """The "rl-zoo here" cell: the median of rl-zoo's own runs of the pair's reference
+    algorithm (rl-zoo's DQN for the DQN presets), with its seed count; "—" when none ran."""
+    ref = reference(algo, env)
+    whose = algo if ref is None else ref[1]
+    if (whose, env) not in here:
+        return "—"
+    median, recs = here[(whose, env)]
+    return f"{median:.1f} ({len(recs)}{'' if whose == algo else ', ' + whose})"
+
+
 def write_report(pairs: list[Pair], argv: list[str], results: Path = RESULTS) -> Path:
     """``<results>/matrix_classic.md`` from the JSONs in ``<results>/matrix_classic/``, one
     row per planned pair (those without a run yet too), then the pairs not run."""
@@ -244,11 +257,17 @@ def write_report(pairs: list[Pair], argv: list[str], results: Path = RESULTS) ->
         "less 5% of |mean| where that is wider (for the entries with std ≈ 0: CartPole's 500 "
         "gives 475, the env's solved threshold); the DQN presets, which have no rl-zoo row, "
         "against rl-zoo's DQN; provisional until 3 seeds are in",
+        "- rl-zoo here: rl-zoo's own training command on this machine with its own "
+        "hyperparameters, the median final return over its seeds (how many in brackets) "
+        "scored with our protocol (`benchmarks/rlzoo_here.py`, report `rlzoo_here.md`); "
+        "run for the pairs that miss, to tell a drlzoo shortfall from a seed-sensitive "
+        "setting",
         "",
         "| env | algo | steps | seeds | final eval, median | per seed | wall time per seed "
-        "| rl-zoo published | source | matches rl-zoo |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| rl-zoo published | source | matches rl-zoo | rl-zoo here |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    here = rlzoo_here.medians(results)
     for pair in pairs:
         if pair.steps is None:
             continue
@@ -260,7 +279,7 @@ def write_report(pairs: list[Pair], argv: list[str], results: Path = RESULTS) ->
         steps = f"{pair.steps:,}"
         if not recs:
             lines.append(f"| {pair.env} | {pair.algo} | {steps} | 0 | — | — | — | {zoo} | {src} "
-                         "| — |")
+                         f"| — | {here_cell(here, pair.algo, pair.env)} |")
             continue
         done = max(r["summary"]["steps_done"] for r in recs)
         if done != pair.steps:
@@ -272,7 +291,8 @@ def write_report(pairs: list[Pair], argv: list[str], results: Path = RESULTS) ->
         median = statistics.median(finals)
         lines.append(f"| {pair.env} | {pair.algo} | {steps} | {len(recs)} "
                      f"| {median:.1f} | {per_seed} | {walls} | {zoo} | {src} "
-                     f"| {verdict(median, len(recs), pair.algo, pair.env)} |")
+                     f"| {verdict(median, len(recs), pair.algo, pair.env)} "
+                     f"| {here_cell(here, pair.algo, pair.env)} |")
     not_run = [p for p in pairs if p.steps is None and p.why_not is not None
                and not p.why_not.startswith("action space")]
     if not_run:

@@ -175,9 +175,9 @@ def test_matrix_report_puts_each_pair_next_to_its_published_number(tmp_path: Pat
     md = write_report(pairs, ["--seeds", "0"], results=tmp_path).read_text()
     assert "- Command (latest invocation): `python benchmarks/matrix.py --seeds 0`" in md
     assert ("| CartPole | dqn | 50,000 | 1 | 500.0 | 0: 500.0 | 90 s | 500.0 ± 0.0 at 50k "
-            "| benchmark.md line 77 | ✅ ≥ 475.0, 1 of 3 seeds |") in md
-    assert ("| CartPole | double_dqn | 50,000 | 0 | — | — | — | — (no rl-zoo number) | — | — |"
-            in md)
+            "| benchmark.md line 77 | ✅ ≥ 475.0, 1 of 3 seeds | — |") in md
+    assert ("| CartPole | double_dqn | 50,000 | 0 | — | — | — | — (no rl-zoo number) | — | — "
+            "| — |" in md)
     assert "- a3c on CartPole: no budget: it has none" in md
     assert "sac on CartPole" not in md and "| CartPole | sac |" not in md
 
@@ -209,3 +209,37 @@ def test_matrix_holds_a_pair_to_rl_zoos_mean_less_its_std_or_5_percent() -> None
     assert verdict(-80.0, 3, "per_dqn", "Acrobot") == "✅ ≥ -88.4 (rl-zoo's dqn)"
     assert verdict(480.0, 2, "ppo", "CartPole") == "✅ ≥ 475.0, 2 of 3 seeds"
     assert verdict(0.0, 3, "a3c", "CartPole") == "— (no reference)"
+
+
+def test_rlzoo_here_reports_rl_zoos_own_runs_and_the_matrix_shows_their_median(
+        tmp_path: Path) -> None:
+    import numpy as np
+    from benchmarks.rlzoo_here import NAME as HERE
+    from benchmarks.rlzoo_here import callback_curve, experiment_dir
+    from benchmarks.rlzoo_here import write_report as here_report
+
+    # rl-zoo's layout: <folder>/<algo>/<EnvId>_<n>/evaluations.npz, 2 evaluations x 3 episodes.
+    exp = tmp_path / "run" / "dqn" / "CartPole-v1_1"
+    exp.mkdir(parents=True)
+    np.savez(exp / "evaluations.npz", timesteps=np.array([5000, 10000]),
+             results=np.array([[10.0, 20.0, 30.0], [500.0, 500.0, 500.0]]))
+    assert experiment_dir(tmp_path / "run", "dqn", "CartPole") == exp
+    assert callback_curve(exp) == [(5000, 20.0), (10000, 500.0)]
+    with pytest.raises(FileNotFoundError, match="expected one rl-zoo experiment"):
+        experiment_dir(tmp_path / "run", "dqn", "Acrobot")
+
+    (tmp_path / HERE).mkdir()
+    for seed, final in ((0, 500.0), (1, 120.0), (2, 300.0)):
+        rec = {"algo": "dqn", "env": "CartPole", "seed": seed, "final_eval_return_mean": final,
+               "callback_curve": [[5000, 50.0], [50000, final]], "wall_s": 100.0 + seed,
+               "machine": "test CPU", "rl_zoo3": "2.9.2"}
+        (tmp_path / HERE / f"dqn_CartPole_seed{seed}.json").write_text(json.dumps(rec))
+    md = here_report(["--algos", "dqn"], results=tmp_path).read_text()
+    assert ("| CartPole | dqn | 3 | 300.0 | 0: 500.0, 1: 120.0, 2: 300.0 | 500.0, 120.0, 300.0 "
+            "| 100 s, 101 s, 102 s | 500.0 ± 0.0 at 50k |") in md
+    # The matrix row of DQN and of a DQN preset (held to rl-zoo's DQN) show that median.
+    pairs = [Pair("dqn", "CartPole", 50_000, None, "configs/tuned/dqn_CartPole.yaml"),
+             Pair("dueling_dqn", "CartPole", 50_000, None, "configs/tuned/dqn_CartPole.yaml")]
+    md = write_report(pairs, ["--report"], results=tmp_path).read_text()
+    assert "| benchmark.md line 77 | — | 300.0 (3) |" in md
+    assert "| — (no rl-zoo number) | — | — | 300.0 (3, dqn) |" in md
