@@ -2,6 +2,7 @@
 
     python benchmarks/matrix.py --list                     # the planned pairs, no training
     python benchmarks/matrix.py --report                   # rewrite the report, no training
+    python benchmarks/matrix.py --readme                   # rewrite the README's table
     python benchmarks/matrix.py --workers 2                # every pair, seeds 0-2
     python benchmarks/matrix.py --algos dqn ppo --envs CartPole Acrobot --seeds 0
 
@@ -307,6 +308,50 @@ def write_report(pairs: list[Pair], argv: list[str], results: Path = RESULTS) ->
     return path
 
 
+README_BEGIN = "<!-- matrix_classic table: python benchmarks/matrix.py --readme -->"
+README_END = "<!-- end of matrix_classic table -->"
+
+
+def readme_table(pairs: list[Pair], results: Path = RESULTS, seeds_planned: int = 3) -> list[str]:
+    """The README's matrix table (fewer columns than the report), led by a line counting
+    the runs done."""
+    runs = load_records(results / NAME)
+    here = rlzoo_here.medians(results)
+    planned = [p for p in pairs if p.steps is not None]
+    done = sum(len(runs.get(f"{p.algo}_{p.env}", [])) for p in planned)
+    lines = [f"*{done} of {len(planned) * seeds_planned} runs done.*", "",
+             "| env | algo | budget | seeds | final eval, median | per seed | rl-zoo "
+             "| matches rl-zoo | rl-zoo here |", "|---|---|---|---|---|---|---|---|---|"]
+    for pair in planned:
+        recs = runs.get(f"{pair.algo}_{pair.env}", [])
+        if not recs:
+            continue
+        pub = PUBLISHED.get((pair.algo, pair.env))
+        zoo = "—" if pub is None else f"{pub.mean:.1f} ± {pub.std:.1f}"
+        finals = [r["summary"]["final_eval_return_mean"] for r in recs]
+        median = statistics.median(finals)
+        lines.append(f"| {pair.env} | {pair.algo} | {pair.steps:,} | {len(recs)} | {median:.1f} "
+                     f"| {', '.join(f'{f:.1f}' for f in finals)} | {zoo} "
+                     f"| {verdict(median, len(recs), pair.algo, pair.env, seeds_planned)} "
+                     f"| {here_cell(here, pair.algo, pair.env)} |")
+    return lines
+
+
+def rewrite_readme(pairs: list[Pair], readme: Path, results: Path = RESULTS) -> None:
+    """Replaces the lines between ``README_BEGIN`` and ``README_END`` in ``readme`` by
+    ``readme_table``; the file is written whole, then renamed."""
+    text = readme.read_text().split("\n")
+    try:
+        begin, end = text.index(README_BEGIN), text.index(README_END)
+    except ValueError:
+        raise SystemExit(f"{readme}: no matrix table markers ({README_BEGIN!r} ... "
+                         f"{README_END!r})") from None
+    new = [*text[:begin + 1], *readme_table(pairs, results), *text[end:]]
+    tmp = readme.with_suffix(".md.tmp")
+    tmp.write_text("\n".join(new))
+    tmp.replace(readme)
+
+
 def print_plan(pairs: list[Pair], seeds: list[int]) -> None:
     planned = [p for p in pairs if p.steps is not None]
     total = sum(p.steps or 0 for p in planned) * len(seeds)
@@ -337,6 +382,8 @@ def main() -> None:
                    help="print the planned pairs with their budgets and exit (no training)")
     p.add_argument("--report", action="store_true",
                    help="rewrite the report from the finished runs' JSONs and exit (no training)")
+    p.add_argument("--readme", action="store_true",
+                   help="rewrite the README's matrix table from the JSONs and exit (no training)")
     p.add_argument("--runs-root", type=Path, default=Path(f"runs/benchmarks/{NAME}"))
     argv = sys.argv[1:]
     args = p.parse_args()
@@ -347,6 +394,10 @@ def main() -> None:
     everything = plan(sorted(ALGOS), CLASSIC)  # the report covers the whole matrix
     if args.report:
         print(f"report: {write_report(everything, argv)}")
+        return
+    if args.readme:
+        rewrite_readme(everything, ROOT / "README.md")
+        print(f"README table: {ROOT / 'README.md'}")
         return
     out_dir = RESULTS / NAME
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -243,3 +243,30 @@ def test_rlzoo_here_reports_rl_zoos_own_runs_and_the_matrix_shows_their_median(
     md = write_report(pairs, ["--report"], results=tmp_path).read_text()
     assert "| benchmark.md line 77 | — | 300.0 (3) |" in md
     assert "| — (no rl-zoo number) | — | — | 300.0 (3, dqn) |" in md
+
+
+def test_matrix_readme_rewrites_only_the_table_between_its_markers(tmp_path: Path) -> None:
+    from benchmarks.matrix import README_BEGIN, README_END, rewrite_readme
+
+    (tmp_path / NAME).mkdir()
+    for seed, final in ((0, 500.0), (1, 137.8)):
+        record = {"summary": {"seed": seed, "steps_done": 50_000,
+                              "final_eval_return_mean": final, "wall_time_s": 60.0},
+                  "machine": "test CPU", "parallel_runs": 2, "commit": "abc1234"}
+        (tmp_path / NAME / f"dqn_CartPole_seed{seed}.json").write_text(json.dumps(record))
+    readme = tmp_path / "README.md"
+    readme.write_text(f"before\n{README_BEGIN}\n| old | row |\n{README_END}\nafter\n")
+    pairs = [Pair("dqn", "CartPole", 50_000, None, "configs/tuned/dqn_CartPole.yaml"),
+             Pair("ppo", "CartPole", 100_000, None, "configs/tuned/ppo_CartPole.yaml"),
+             Pair("a3c", "CartPole", None, "no budget")]
+    rewrite_readme(pairs, readme, results=tmp_path)
+    assert readme.read_text().split("\n") == [
+        "before", README_BEGIN, "*2 of 6 runs done.*", "",
+        "| env | algo | budget | seeds | final eval, median | per seed | rl-zoo "
+        "| matches rl-zoo | rl-zoo here |", "|---|---|---|---|---|---|---|---|---|",
+        "| CartPole | dqn | 50,000 | 2 | 318.9 | 500.0, 137.8 | 500.0 ± 0.0 "
+        "| ❌ < 475.0, 2 of 3 seeds | — |",
+        README_END, "after", ""]
+    readme.write_text("no markers\n")
+    with pytest.raises(SystemExit, match="no matrix table markers"):
+        rewrite_readme(pairs, readme, results=tmp_path)
