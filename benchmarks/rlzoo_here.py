@@ -206,6 +206,14 @@ def main() -> None:
         if probe.returncode != 0:
             p.error(f"--python {args.python} cannot import rl_zoo3; install it there "
                     "(pip install rl_zoo3) or set $DRLZOO_RLZOO_PYTHON")
+        # The scoring runs here: fail before any training, not after the first run.
+        for module, needed in (("stable_baselines3", True), ("sb3_contrib", "trpo" in args.algos)):
+            try:
+                if needed:
+                    __import__(module)
+            except ImportError:
+                p.error(f"scoring needs {module} in this interpreter ({sys.executable}); "
+                        "pip install -e '.[bench]'")
         out = RESULTS / NAME
         out.mkdir(parents=True, exist_ok=True)
         for seed in args.seeds:
