@@ -6,6 +6,7 @@ import fcntl
 import json
 import os
 import platform
+import re
 import shutil
 import subprocess
 import sys
@@ -168,11 +169,15 @@ def train_and_record(overrides: list[str], run_dir: Path, record: Path, workers:
 
     A ``run_dir`` left by a run that was cut off (a stop signal at the end of a session)
     is continued with ``resume=`` when its checkpoint holds the replay buffer
-    (``checkpoint.buffer=true``, the trainer's default; ``was_cut_with_buffer``): the resumed
-    run repeats the uninterrupted one exactly (docs/architecture.md, principle 7). Any
-    other leftover is removed and the run starts from scratch, as always with
-    ``continue_cut=False`` (a timing that a resume would split). ``wall_s`` is then the
-    training time over every segment (``summary.json``'s ``wall_time_s``).
+    (``checkpoint.buffer=true``, the trainer's default; ``was_cut_with_buffer``). The resumed
+    run repeats the run that wrote the checkpoint exactly, but the stop's checkpoint is an
+    episode boundary (docs/architecture.md, principle 7) that the same command run without
+    a stop does not have: from the cut on, its curve is another trajectory of the same
+    algorithm. So the record says ``resumed`` and the steps it was resumed at
+    (``resumed_at``, from the run's log). Any other leftover is removed and the run starts
+    from scratch, as always with ``continue_cut=False`` (a timing that a resume would
+    split). ``wall_s`` is then the training time over every segment (``summary.json``'s
+    ``wall_time_s``).
 
     A run dir held by another process raises ``RunningElsewhere``; a record written since
     the caller listed its jobs is returned as it is, without training."""
@@ -193,6 +198,15 @@ def train_and_record(overrides: list[str], run_dir: Path, record: Path, workers:
         return _train_and_record(overrides, run_dir, record, workers, continue_cut)
     finally:
         lock.close()
+
+
+def resume_steps(run_dir: Path) -> list[int]:
+    """The steps a run in ``run_dir`` was resumed at, in order, from its ``train.log``'s
+    "resuming ... from step N" lines; [] for a run that was never cut."""
+    log = run_dir / "train.log"
+    if not log.is_file():
+        return []
+    return [int(m) for m in re.findall(r"resuming .* from step (\d+)", log.read_text())]
 
 
 class RunningElsewhere(RuntimeError):
@@ -219,7 +233,8 @@ def _train_and_record(overrides: list[str], run_dir: Path, record: Path, workers
         "command": " ".join(cmd[1:]), "commit": commit, "summary": summary,
         "eval_curve": eval_curve(run_dir), "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
         "wall_s": summary["wall_time_s"] if resumable else round(time.time() - t, 1),
-        "resumed": resumable, "machine": machine(), "parallel_runs": workers,
+        "resumed": resumable, "resumed_at": resume_steps(run_dir), "machine": machine(),
+        "parallel_runs": workers,
     }
     record.write_text(json.dumps(result, indent=1) + "\n")
     return result

@@ -24,7 +24,9 @@ when it finishes, and the report ``benchmarks/results/matrix_classic.md`` (final
 per seed and their median, next to rl-zoo's published number) is rewritten. Runs whose JSON
 exists are skipped, and a run that was cut off continues from its checkpoint
 (``benchmarks/common.py``'s ``train_and_record``), so the same command continues an
-interrupted matrix. A failed run is reported and left without a JSON; the others go on.
+interrupted matrix; such a run is marked "resumed at <step>" in the report, since the cut is
+an episode boundary that an uncut run of its command does not have. A failed run is
+reported and left without a JSON; the others go on.
 """
 
 from __future__ import annotations
@@ -223,6 +225,14 @@ def run_one(pair: Pair, seed: int, eval_every: int | None, runs_root: Path, out_
                             out_dir / f"{pair.algo}_{pair.env}_seed{seed}.json", workers)
 
 
+def resumed_note(rec: dict) -> str:
+    """`` (resumed at 21,249)`` for a run continued after a stop signal, else ``""``."""
+    steps = rec.get("resumed_at") or []
+    if not steps and not rec.get("resumed"):
+        return ""
+    return f" (resumed at {', '.join(f'{s:,}' for s in steps) or 'a cut'})"
+
+
 def here_cell(here: dict[tuple[str, str], tuple[float, list[dict]]], algo: str,
               env: str) -> str:
     """The "rl-zoo here" cell: the median of rl-zoo's own runs of the pair's reference
@@ -263,6 +273,10 @@ def write_report(pairs: list[Pair], argv: list[str], results: Path = RESULTS) ->
         "scored with our protocol (`benchmarks/rlzoo_here.py`, report `rlzoo_here.md`); "
         "run for the pairs that miss, to tell a drlzoo shortfall from a seed-sensitive "
         "setting",
+        "- *resumed at N*: the run was cut by a stop signal at step N and continued from the "
+        "checkpoint written there, an episode boundary that the command run without a stop "
+        "does not have; from N on it is another trajectory of the same algorithm "
+        "(docs/architecture.md, principle 7)",
         "",
         "| env | algo | steps | seeds | final eval, median | per seed | wall time per seed "
         "| rl-zoo published | source | matches rl-zoo | rl-zoo here |",
@@ -286,7 +300,7 @@ def write_report(pairs: list[Pair], argv: list[str], results: Path = RESULTS) ->
         if done != pair.steps:
             steps += f" (done {done:,})"
         finals = [r["summary"]["final_eval_return_mean"] for r in recs]
-        per_seed = ", ".join(f"{r['summary']['seed']}: {f:.1f}"
+        per_seed = ", ".join(f"{r['summary']['seed']}: {f:.1f}{resumed_note(r)}"
                              for r, f in zip(recs, finals, strict=True))
         walls = ", ".join(duration(r["summary"]["wall_time_s"]) for r in recs)
         median = statistics.median(finals)
@@ -330,10 +344,16 @@ def readme_table(pairs: list[Pair], results: Path = RESULTS, seeds_planned: int 
         zoo = "—" if pub is None else f"{pub.mean:.1f} ± {pub.std:.1f}"
         finals = [r["summary"]["final_eval_return_mean"] for r in recs]
         median = statistics.median(finals)
+        per_seed = ", ".join(f"{f:.1f}{'†' if resumed_note(r) else ''}"
+                             for r, f in zip(recs, finals, strict=True))
         lines.append(f"| {pair.env} | {pair.algo} | {pair.steps:,} | {len(recs)} | {median:.1f} "
-                     f"| {', '.join(f'{f:.1f}' for f in finals)} | {zoo} "
+                     f"| {per_seed} | {zoo} "
                      f"| {verdict(median, len(recs), pair.algo, pair.env, seeds_planned)} "
                      f"| {here_cell(here, pair.algo, pair.env)} |")
+    lines += ["", "† resumed after a stop signal (the report gives the step): the stop's "
+              "checkpoint is an episode boundary that the same command run without a stop "
+              "does not have, so from there on the run is another trajectory of the same "
+              "algorithm (docs/architecture.md, principle 7)."]
     return lines
 
 

@@ -266,7 +266,30 @@ def test_matrix_readme_rewrites_only_the_table_between_its_markers(tmp_path: Pat
         "| matches rl-zoo | rl-zoo here |", "|---|---|---|---|---|---|---|---|---|",
         "| CartPole | dqn | 50,000 | 2 | 318.9 | 500.0, 137.8 | 500.0 ± 0.0 "
         "| ❌ < 475.0, 2 of 3 seeds | — |",
+        "", "† resumed after a stop signal (the report gives the step): the stop's checkpoint "
+        "is an episode boundary that the same command run without a stop does not have, so "
+        "from there on the run is another trajectory of the same algorithm "
+        "(docs/architecture.md, principle 7).",
         README_END, "after", ""]
     readme.write_text("no markers\n")
     with pytest.raises(SystemExit, match="no matrix table markers"):
         rewrite_readme(pairs, readme, results=tmp_path)
+
+
+def test_a_resumed_matrix_run_says_where_it_was_cut(tmp_path: Path) -> None:
+    from benchmarks.common import resume_steps
+    from benchmarks.matrix import resumed_note
+
+    run = tmp_path / "run"
+    run.mkdir()
+    assert resume_steps(run) == []  # no log
+    (run / "train.log").write_text(
+        "[t][drlzoo][INFO] - interrupted: final eval return 109.0 ± 3.7 (21249 steps, 23 s)\n"
+        "[t][drlzoo][INFO] - resuming dqn on CartPole-v1 from step 21249 (21249 transitions "
+        "in the buffer, 10240 updates) to 50000 -> run\n"
+        "[t][drlzoo][INFO] - resuming dqn on CartPole-v1 from step 40000 (...) to 50000 -> run\n")
+    assert resume_steps(run) == [21249, 40000]
+    assert resumed_note({"resumed": True, "resumed_at": [21249, 40000]}) == \
+        " (resumed at 21,249, 40,000)"
+    assert resumed_note({"resumed": False, "resumed_at": []}) == ""
+    assert resumed_note({"resumed": False}) == ""  # a record from before the field
