@@ -201,36 +201,38 @@ def main() -> None:
     p.add_argument("--report", action="store_true", help="rewrite the report only")
     args = p.parse_args()
     argv = sys.argv[1:]
-    if not args.report:
-        probe = subprocess.run([args.python, "-c", "import rl_zoo3"], capture_output=True)
-        if probe.returncode != 0:
+    out = RESULTS / NAME
+    todo = [(algo, env, seed) for seed in args.seeds for env in args.envs for algo in args.algos
+            if not (out / f"{algo}_{env}_seed{seed}.json").exists()]
+    if not args.report and todo:
+        try:
+            probe = subprocess.run([args.python, "-c", "import rl_zoo3"], capture_output=True)
+            failed = probe.returncode != 0
+        except OSError:  # no such interpreter
+            failed = True
+        if failed:
             p.error(f"--python {args.python} cannot import rl_zoo3; install it there "
                     "(pip install rl_zoo3) or set $DRLZOO_RLZOO_PYTHON")
         # The scoring runs here: fail before any training, not after the first run.
-        for module, needed in (("stable_baselines3", True), ("sb3_contrib", "trpo" in args.algos)):
+        needed = ["stable_baselines3"] + (["sb3_contrib"] if "trpo" in args.algos else [])
+        for module in needed:
             try:
-                if needed:
-                    __import__(module)
+                __import__(module)
             except ImportError:
                 p.error(f"scoring needs {module} in this interpreter ({sys.executable}); "
                         "pip install -e '.[bench]'")
-        out = RESULTS / NAME
         out.mkdir(parents=True, exist_ok=True)
-        for seed in args.seeds:
-            for env in args.envs:
-                for algo in args.algos:
-                    record = out / f"{algo}_{env}_seed{seed}.json"
-                    if record.exists():
-                        continue
-                    print(f"rl-zoo {algo} {env} seed {seed} ...", flush=True)
-                    rec = run(algo, env, seed, args.python, args.eval_every, args.episodes,
-                              args.runs_root)
-                    tmp = record.with_suffix(".tmp")
-                    tmp.write_text(json.dumps(rec, indent=1))
-                    tmp.replace(record)
-                    print(f"  final {rec['final_eval_return_mean']:.1f} in {rec['wall_s']:.0f} s",
-                          flush=True)
-                    write_report(argv)
+        for algo, env, seed in todo:
+            print(f"rl-zoo {algo} {env} seed {seed} ...", flush=True)
+            rec = run(algo, env, seed, args.python, args.eval_every, args.episodes,
+                      args.runs_root)
+            record = out / f"{algo}_{env}_seed{seed}.json"
+            tmp = record.with_suffix(".tmp")
+            tmp.write_text(json.dumps(rec, indent=1))
+            tmp.replace(record)
+            print(f"  final {rec['final_eval_return_mean']:.1f} in {rec['wall_s']:.0f} s",
+                  flush=True)
+            write_report(argv)
     print(write_report(argv))
 
 

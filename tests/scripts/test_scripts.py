@@ -293,3 +293,15 @@ def test_a_resumed_matrix_run_says_where_it_was_cut(tmp_path: Path) -> None:
         " (resumed at 21,249, 40,000)"
     assert resumed_note({"resumed": False, "resumed_at": []}) == ""
     assert resumed_note({"resumed": False}) == ""  # a record from before the field
+
+
+def test_rlzoo_here_without_rl_zoo3_is_one_clear_error_before_any_training() -> None:
+    out = subprocess.run([sys.executable, "benchmarks/rlzoo_here.py", "--algos", "dqn",
+                          "--envs", "CartPole", "--seeds", "999", "--python", "/nonexistent"],
+                         capture_output=True, text=True, cwd=ROOT, timeout=60)
+    assert out.returncode == 2
+    assert out.stderr.strip().splitlines()[-1] == (
+        "rlzoo_here.py: error: --python /nonexistent cannot import rl_zoo3; install it there "
+        "(pip install rl_zoo3) or set $DRLZOO_RLZOO_PYTHON")
+    assert not (ROOT / "benchmarks" / "results" / "rlzoo_here" / "dqn_CartPole_seed999.json"
+                ).exists()
