@@ -59,6 +59,8 @@ def test_a_killed_benchmark_continues_its_run_when_run_again(tmp_path: Path) -> 
     assert again.returncode == 0, again.stderr[-3000:]
     rec = json.loads(record.read_text())
     assert rec["resumed"] is True and "resume=" in rec["command"]
+    # The step it was continued from: the killed run's last checkpoint, inside the budget.
+    assert len(rec["resumed_at"]) == 1 and 0 < rec["resumed_at"][0] < STEPS
     assert rec["summary"]["steps_done"] == STEPS and rec["summary"]["status"] == "completed"
     # One evaluation every 200 steps, from both segments, none repeated.
     assert [s for s, _ in rec["eval_curve"]] == [200, 400, 600]
