@@ -225,6 +225,12 @@ def run_one(pair: Pair, seed: int, eval_every: int | None, runs_root: Path, out_
                             out_dir / f"{pair.algo}_{pair.env}_seed{seed}.json", workers)
 
 
+# What a resumed run is, for the report's key and the README's footnote.
+RESUMED_MEANING = ("the stop's checkpoint is an episode boundary that the same command run "
+                   "without a stop does not have, so from there on the run is another "
+                   "trajectory of the same algorithm (docs/architecture.md, principle 7)")
+
+
 def resumed_note(rec: dict) -> str:
     """`` (resumed at 21,249)`` for a run continued after a stop signal, else ``""``."""
     steps = rec.get("resumed_at") or []
@@ -273,10 +279,8 @@ def write_report(pairs: list[Pair], argv: list[str], results: Path = RESULTS) ->
         "scored with our protocol (`benchmarks/rlzoo_here.py`, report `rlzoo_here.md`); "
         "run for the pairs that miss, to tell a drlzoo shortfall from a seed-sensitive "
         "setting",
-        "- *resumed at N*: the run was cut by a stop signal at step N and continued from the "
-        "checkpoint written there, an episode boundary that the command run without a stop "
-        "does not have; from N on it is another trajectory of the same algorithm "
-        "(docs/architecture.md, principle 7)",
+        f"- *resumed at N*: the run was cut by a stop signal at step N and continued from the "
+        f"checkpoint written there: {RESUMED_MEANING}",
         "",
         "| env | algo | steps | seeds | final eval, median | per seed | wall time per seed "
         "| rl-zoo published | source | matches rl-zoo | rl-zoo here |",
@@ -350,10 +354,8 @@ def readme_table(pairs: list[Pair], results: Path = RESULTS, seeds_planned: int 
                      f"| {per_seed} | {zoo} "
                      f"| {verdict(median, len(recs), pair.algo, pair.env, seeds_planned)} "
                      f"| {here_cell(here, pair.algo, pair.env)} |")
-    lines += ["", "† resumed after a stop signal (the report gives the step): the stop's "
-              "checkpoint is an episode boundary that the same command run without a stop "
-              "does not have, so from there on the run is another trajectory of the same "
-              "algorithm (docs/architecture.md, principle 7)."]
+    lines += ["", f"† resumed after a stop signal (the report gives the step): "
+              f"{RESUMED_MEANING}."]
     return lines
 
 
