@@ -209,6 +209,20 @@ def resume_steps(run_dir: Path) -> list[int]:
     return [int(m) for m in re.findall(r"resuming .* from step (\d+)", log.read_text())]
 
 
+# What a resumed run is, for the reports' keys and the README's footnote.
+RESUMED_MEANING = ("the stop's checkpoint is an episode boundary that the same command run "
+                   "without a stop does not have, so from there on the run is another "
+                   "trajectory of the same algorithm (docs/architecture.md, principle 7)")
+
+
+def resumed_note(rec: dict) -> str:
+    """`` (resumed at 21,249)`` for a run continued after a stop signal, else ``""``."""
+    steps = rec.get("resumed_at") or []
+    if not steps and not rec.get("resumed"):
+        return ""
+    return f" (resumed at {', '.join(f'{s:,}' for s in steps) or 'a cut'})"
+
+
 class RunningElsewhere(RuntimeError):
     """``train_and_record``: another process holds this run dir's lock."""
 

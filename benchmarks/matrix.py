@@ -43,9 +43,11 @@ from typing import NamedTuple
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks import rlzoo_here
 from benchmarks.common import (
+    RESUMED_MEANING,
     RunningElsewhere,
     load_records,
     provenance_lines,
+    resumed_note,
     train_and_record,
 )
 
@@ -223,20 +225,6 @@ def run_one(pair: Pair, seed: int, eval_every: int | None, runs_root: Path, out_
         overrides.append(f"eval.every={eval_every}")
     return train_and_record(overrides, runs_root / pair.env / pair.algo / f"seed{seed}",
                             out_dir / f"{pair.algo}_{pair.env}_seed{seed}.json", workers)
-
-
-# What a resumed run is, for the report's key and the README's footnote.
-RESUMED_MEANING = ("the stop's checkpoint is an episode boundary that the same command run "
-                   "without a stop does not have, so from there on the run is another "
-                   "trajectory of the same algorithm (docs/architecture.md, principle 7)")
-
-
-def resumed_note(rec: dict) -> str:
-    """`` (resumed at 21,249)`` for a run continued after a stop signal, else ``""``."""
-    steps = rec.get("resumed_at") or []
-    if not steps and not rec.get("resumed"):
-        return ""
-    return f" (resumed at {', '.join(f'{s:,}' for s in steps) or 'a cut'})"
 
 
 def here_cell(here: dict[tuple[str, str], tuple[float, list[dict]]], algo: str,

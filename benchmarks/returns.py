@@ -20,7 +20,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks.common import run_all, train_and_record
+from benchmarks.common import RESUMED_MEANING, resumed_note, run_all, train_and_record
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -67,6 +67,13 @@ def write_report(name: str, args: argparse.Namespace, argv: list[str]) -> Path:
         f"- drlzoo commits of the runs: {commits}; one torch thread per run",
         "- Score: final deterministic evaluation (10 episodes) at the last step; ± is the std "
         "over seeds. Best = best evaluation of the run (every 5,000 steps).",
+        *([f"- A run marked *resumed at N* was continued after a stop signal from the "
+           f"checkpoint written at step N: {RESUMED_MEANING}"]
+          if any(resumed_note(r) for r in records) else []),
+        *([f"- Runs recorded before resumes were recorded (no `resumed` field): "
+           f"{', '.join(p.stem for p, r in zip(done, records, strict=True) if 'resumed' not in r)};"
+           " whether they were cut is not known from their records"]
+          if any("resumed" not in r for r in records) else []),
         "",
         "| algo | seeds | final eval, mean ± std over seeds | per seed | best eval (mean) "
         "| wall time per seed | steps/s per seed | published at this budget |",
@@ -84,9 +91,8 @@ def write_report(name: str, args: argparse.Namespace, argv: list[str]) -> Path:
         walls = [r["summary"]["wall_time_s"] for r in recs]
         sps = [r["summary"]["sps"] for r in recs]
         std = statistics.stdev(finals) if len(finals) > 1 else 0.0
-        per_seed = ", ".join(
-            f"{r['summary']['seed']}: {f:.0f}" for r, f in zip(recs, finals, strict=True)
-        )
+        per_seed = ", ".join(f"{r['summary']['seed']}: {f:.0f}{resumed_note(r)}"
+                             for r, f in zip(recs, finals, strict=True))
         pub = PUBLISHED.get((algo, args.env, args.steps), "—")
         lines.append(
             f"| {algo} | {len(recs)} | {statistics.mean(finals):.1f} ± {std:.1f} "

@@ -198,13 +198,18 @@ def write_report(name: str, env: str, steps: int, out_dir: Path) -> Path:
             continue
         finals = [r["final_eval_return_mean"] for r in recs]
         lines += ["", f"## SB3 {algo.upper()}", "", f"- Machine: {recs[0]['machine']}", "",
-                  "| seed | final eval | best eval | eval curve (step: return) | wall time |",
-                  "|---|---|---|---|---|"]
+                  "| seed | final eval | best eval | eval curve (step: return) | wall time "
+                  "| segments |",
+                  "|---|---|---|---|---|---|"]
         for r in recs:
             curve = ", ".join(f"{s // 1000}k: {v:.0f}" for s, v in r["evals"])
+            # A seed continued after a stop is a new segment (reseeded, a fresh episode), not
+            # the uncut run: the report says so rather than passing it off as one.
+            segments = r.get("segments", 1)
+            cut = "1 (uncut)" if segments == 1 else f"{segments} (continued {segments - 1}×)"
             lines.append(f"| {r['seed']} | {r['final_eval_return_mean']:.1f} "
                          f"| {r['best_eval_return_mean']:.1f} | {curve} "
-                         f"| {r['wall_s'] / 60:.0f} min |")
+                         f"| {r['wall_s'] / 60:.0f} min | {cut} |")
         std = statistics.stdev(finals) if len(finals) > 1 else 0.0
         lines += ["", f"Final eval over {len(finals)} seed(s): "
                   f"**{statistics.mean(finals):.1f} ± {std:.1f}** (± = std over seeds)."]

@@ -105,4 +105,6 @@ def test_a_seed_cut_between_evaluations_continues_from_the_last_one(tmp_path: Pa
     assert rec["segments"] == 2
     assert [s for s, _ in rec["evals"]] == [1024, 2048]
     assert not progress.parent.exists()  # the finished seed leaves no state behind
-    assert "SB3 PPO" in (tmp_path / "results" / "cut_sb3.md").read_text()
+    report = (tmp_path / "results" / "cut_sb3.md").read_text()
+    assert "SB3 PPO" in report
+    assert "| 2 (continued 1×) |" in report  # the report does not pass it off as uncut

@@ -277,8 +277,7 @@ def test_matrix_readme_rewrites_only_the_table_between_its_markers(tmp_path: Pat
 
 
 def test_a_resumed_matrix_run_says_where_it_was_cut(tmp_path: Path) -> None:
-    from benchmarks.common import resume_steps
-    from benchmarks.matrix import resumed_note
+    from benchmarks.common import resume_steps, resumed_note
 
     run = tmp_path / "run"
     run.mkdir()
@@ -293,6 +292,33 @@ def test_a_resumed_matrix_run_says_where_it_was_cut(tmp_path: Path) -> None:
         " (resumed at 21,249, 40,000)"
     assert resumed_note({"resumed": False, "resumed_at": []}) == ""
     assert resumed_note({"resumed": False}) == ""  # a record from before the field
+
+
+def test_the_returns_report_marks_resumed_runs_and_runs_without_the_record(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import argparse
+
+    from benchmarks import returns
+
+    monkeypatch.setattr(returns, "RESULTS", tmp_path)
+    out = tmp_path / "bench"
+    out.mkdir()
+
+    def record(seed: int, final: float, **resume: object) -> dict:
+        return {"commit": "abc1234", "machine": "m", "parallel_runs": 1, **resume,
+                "summary": {"seed": seed, "final_eval_return_mean": final,
+                            "best_eval_return_mean": final, "wall_time_s": 60.0, "sps": 100.0}}
+
+    recs = {"ppo_seed0": record(0, 996.2, resumed=True, resumed_at=[238592]),
+            "ppo_seed1": record(1, 995.0, resumed=False, resumed_at=[]),
+            "ppo_seed2": record(2, 680.3)}  # recorded before the field existed
+    for stem, rec in recs.items():
+        (out / f"{stem}.json").write_text(json.dumps(rec))
+    args = argparse.Namespace(env="Hopper", steps=1_000_000, algos=["ppo"])
+    text = returns.write_report("bench", args, ["--env", "Hopper"]).read_text()
+    assert "| 0: 996 (resumed at 238,592), 1: 995, 2: 680 |" in text
+    assert "continued after a stop signal" in text
+    assert "(no `resumed` field): ppo_seed2;" in text
 
 
 def test_rlzoo_here_without_rl_zoo3_is_one_clear_error_before_any_training() -> None:
