@@ -331,3 +331,15 @@ def test_rlzoo_here_without_rl_zoo3_is_one_clear_error_before_any_training() -> 
         "(pip install rl_zoo3) or set $DRLZOO_RLZOO_PYTHON")
     assert not (ROOT / "benchmarks" / "results" / "rlzoo_here" / "dqn_CartPole_seed999.json"
                 ).exists()
+
+
+def test_kernel_levers_checks_both_forms_compute_the_same_then_reports(tmp_path: Path) -> None:
+    from benchmarks import kernel_levers
+
+    out = tmp_path / "levers.md"
+    assert kernel_levers.main(["--probes", "twin_critic", "channels_last", "--reps", "1",
+                               "--iters", "1", "--warmup", "1", "--out", str(out)]) == 0
+    rows = [line for line in out.read_text().splitlines() if line.startswith(("| TD3", "| Nature"))]
+    forms = [row.split(" | ")[1] for row in rows]
+    assert forms == ["two MLPs (QEnsemble, kept)", "one baddbmm network",
+                     "contiguous (kept)", "channels_last"]

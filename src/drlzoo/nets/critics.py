@@ -14,7 +14,8 @@ class QEnsemble(nn.Module):
     """``n`` independent critics ``Q_i(s, a) = MLP_i([s, a])``; ``n=2`` is TD3/SAC's twin Q.
 
     Plain separate MLPs rather than one batched (bmm) network: on CPU in fp32 the batched
-    form measured slower (docs/architecture.md, principle 8).
+    form measured slower (a critic step 1.04x at HalfCheetah's sizes,
+    ``benchmarks/kernel_levers.py``; docs/architecture.md, principle 8).
     """
 
     def __init__(self, obs_dim: int, act_dim: int, hidden_sizes: Sequence[int], n: int = 2) -> None:
