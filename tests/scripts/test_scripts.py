@@ -334,11 +334,16 @@ def test_rlzoo_here_without_rl_zoo3_is_one_clear_error_before_any_training() -> 
 
 
 def test_kernel_levers_checks_both_forms_compute_the_same_then_reports(tmp_path: Path) -> None:
+    import torch
     from benchmarks import kernel_levers
 
     out = tmp_path / "levers.md"
-    assert kernel_levers.main(["--probes", "twin_critic", "channels_last", "--reps", "1",
-                               "--iters", "1", "--warmup", "1", "--out", str(out)]) == 0
+    threads = torch.get_num_threads()  # main() sets one thread for the whole process
+    try:
+        assert kernel_levers.main(["--probes", "twin_critic", "channels_last", "--reps", "1",
+                                   "--iters", "1", "--warmup", "1", "--out", str(out)]) == 0
+    finally:
+        torch.set_num_threads(threads)
     rows = [line for line in out.read_text().splitlines() if line.startswith(("| TD3", "| Nature"))]
     forms = [row.split(" | ")[1] for row in rows]
     assert forms == ["two MLPs (QEnsemble, kept)", "one baddbmm network",
