@@ -213,6 +213,9 @@ def resume_steps(run_dir: Path) -> list[int]:
 RESUMED_MEANING = ("the stop's checkpoint is an episode boundary that the same command run "
                    "without a stop does not have, so from there on the run is another "
                    "trajectory of the same algorithm (docs/architecture.md, principle 7)")
+# The reports' key line for the "(resumed at N)" mark of ``resumed_note``.
+RESUMED_KEY = ("- *resumed at N*: the run was continued after a stop signal from the checkpoint "
+               f"written at step N: {RESUMED_MEANING}")
 
 
 def resumed_note(rec: dict) -> str:

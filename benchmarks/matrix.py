@@ -43,6 +43,7 @@ from typing import NamedTuple
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks import rlzoo_here
 from benchmarks.common import (
+    RESUMED_KEY,
     RESUMED_MEANING,
     RunningElsewhere,
     load_records,
@@ -267,8 +268,7 @@ def write_report(pairs: list[Pair], argv: list[str], results: Path = RESULTS) ->
         "scored with our protocol (`benchmarks/rlzoo_here.py`, report `rlzoo_here.md`); "
         "run for the pairs that miss, to tell a drlzoo shortfall from a seed-sensitive "
         "setting",
-        f"- *resumed at N*: the run was cut by a stop signal at step N and continued from the "
-        f"checkpoint written there: {RESUMED_MEANING}",
+        RESUMED_KEY,
         "",
         "| env | algo | steps | seeds | final eval, median | per seed | wall time per seed "
         "| rl-zoo published | source | matches rl-zoo | rl-zoo here |",

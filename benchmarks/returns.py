@@ -20,7 +20,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks.common import RESUMED_MEANING, resumed_note, run_all, train_and_record
+from benchmarks.common import RESUMED_KEY, resumed_note, run_all, train_and_record
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -67,9 +67,7 @@ def write_report(name: str, args: argparse.Namespace, argv: list[str]) -> Path:
         f"- drlzoo commits of the runs: {commits}; one torch thread per run",
         "- Score: final deterministic evaluation (10 episodes) at the last step; ± is the std "
         "over seeds. Best = best evaluation of the run (every 5,000 steps).",
-        *([f"- A run marked *resumed at N* was continued after a stop signal from the "
-           f"checkpoint written at step N: {RESUMED_MEANING}"]
-          if any(resumed_note(r) for r in records) else []),
+        *([RESUMED_KEY] if any(resumed_note(r) for r in records) else []),
         *([f"- Runs recorded before resumes were recorded (no `resumed` field): "
            f"{', '.join(p.stem for p, r in zip(done, records, strict=True) if 'resumed' not in r)};"
            " whether they were cut is not known from their records"]
